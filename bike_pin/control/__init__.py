@@ -1,0 +1,8 @@
+"""Controllers: design functions (gains) separate from control laws (tau = law(t, q, v, terms)).
+
+Re-exports only.
+"""
+from .gains import GainError, check_gain_matrix
+from .pole_placement import StateFeedbackLaw, design_pole_placement, SEED_POLES, POLE_STATE
+from .io_linearization import IOLinearizingLaw, IO_CONTROLLERS, make_io_law
+from .steering_gait import SteeringGaitLaw

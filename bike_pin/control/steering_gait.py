@@ -1,0 +1,93 @@
+"""Propulsion gait: sinusoidal steering with lean balancing (seed Sec. 4, Eq. 14-17).
+
+``delta_d = delta_a sin(2 pi t / T)``.  The steer row of Eq. 14 reads
+``delta_ddot = E_delta + F_delta tau_delta + F_rho tau_rho`` (Eq. 15).  The
+lean torque is the second row of the pole-placement gain (Eq. 16),
+``tau_rho = -K_2 X_r``, and the steer torque feedback-linearizes the steer
+row (Eq. 17)::
+
+    tau_delta = (K_p (delta_d - delta) + K_d (delta_dot_d - delta_dot)
+                 [+ delta_ddot_d] - E_delta - F_rho tau_rho) / F_delta.
+
+Eq. 17 as printed has no ``delta_ddot_d`` feed-forward term: that is the
+default (``feedforward=False``); with it the steer error obeys
+``e_ddot + K_d e_dot + K_p e = 0`` exactly, without it the steer lags the
+command.  The seed gives no ``K_p``, ``K_d``: the defaults put a
+critically damped double pole at -10 1/s, above the 1 Hz gait (2 pi rad/s),
+so the steer follows the command with a lag of about 2 x atan(2 pi / 10)
+= 64 degrees without feed-forward.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import BicycleModel
+from .gains import GainError
+from .pole_placement import StateFeedbackLaw
+
+#: Steer-loop gains (double pole at -10 1/s): K_p [1/s^2], K_d [1/s].
+DEFAULT_STEER_KP = 100.0
+DEFAULT_STEER_KD = 20.0
+
+
+class SteeringGaitLaw:
+    """The propulsion law of Eq. 16-17.
+
+    Parameters
+    ----------
+    model : BicycleModel
+        Must have a leaning rider.
+    K : ndarray, shape (2, 6)
+        Pole-placement gain; its second row balances with the lean torque.
+    amplitude : float
+        ``delta_a`` [rad].
+    frequency : float
+        ``1 / T`` [Hz].
+    Kp, Kd : float
+        Steer-loop gains [1/s^2], [1/s], positive.
+    feedforward : bool
+        Add ``delta_ddot_d`` to Eq. 17.
+    """
+
+    def __init__(self, model: BicycleModel, K: np.ndarray, amplitude: float = 0.4, frequency: float = 1.0,
+                 Kp: float = DEFAULT_STEER_KP, Kd: float = DEFAULT_STEER_KD, feedforward: bool = False):
+        if not model.has_rider:
+            raise GainError("the steering gait balances with the rider's lean: params need a rider")
+        for nm, val in (("amplitude", amplitude), ("frequency", frequency), ("Kp", Kp), ("Kd", Kd)):
+            if not math.isfinite(val):
+                raise GainError(f"{nm} must be finite, got {val!r}")
+        if frequency <= 0:
+            raise GainError(f"frequency must be > 0 Hz, got {frequency!r}")
+        if Kp <= 0 or Kd <= 0:
+            raise GainError(f"steer gains must be positive, got Kp={Kp!r}, Kd={Kd!r}")
+        self.model = model
+        self.balance = StateFeedbackLaw(model, K)
+        self.K2 = self.balance.K[1]
+        self.amplitude, self.frequency = float(amplitude), float(frequency)
+        self.Kp, self.Kd, self.feedforward = float(Kp), float(Kd), bool(feedforward)
+        self._id_v = model.v_names.index("delta")
+        self._id_q = model.idx["delta"]
+        self._it_d = model.tau_names.index("delta")
+        self._it_r = model.tau_names.index("rho")
+
+    def command(self, t: float):
+        """``(delta_d, delta_dot_d, delta_ddot_d)`` at ``t`` [rad, rad/s, rad/s^2]."""
+        w = 2.0 * math.pi * self.frequency
+        a = self.amplitude
+        return a * math.sin(w * t), a * w * math.cos(w * t), -a * w * w * math.sin(w * t)
+
+    def __call__(self, t, q, v, terms) -> np.ndarray:
+        E, F = terms.affine()
+        tau_rho = -self.K2 @ self.balance.state(q, v)
+        dd, dd_dot, dd_ddot = self.command(t)
+        w = self.Kp * (dd - q[self._id_q]) + self.Kd * (dd_dot - v[self._id_v])
+        if self.feedforward:
+            w += dd_ddot
+        F_delta = F[self._id_v, self._it_d]
+        F_rho = F[self._id_v, self._it_r]
+        tau = np.zeros(2)
+        tau[self._it_d] = (w - E[self._id_v] - F_rho * tau_rho) / F_delta
+        tau[self._it_r] = tau_rho
+        return tau

@@ -1,0 +1,259 @@
+"""Kinematics: frames, contact points, wheel axles, holonomic constraints.
+
+The closure of the two kinematic trees (seed Sec. 2.3) is written as an
+equivalent set of five holonomic constraints ``f(q) = 0``:
+
+1-3. ``p_R - p_F``: the front-wheel centre through the rear tree (frame
+     ``front_axle_R`` on the front frame, the seed's ``g_fw^R``) minus the
+     same point through the front tree (frame ``front_hub``), world axes [m];
+4-5. the x and z components, in the axes of ``front_axle_R``, of the front
+     tree's axle direction ``a_F``: both zero exactly when ``a_F`` equals
+     the rear tree's axle (the frame's y axis) [-].
+
+The seed's f4, f5 compare the x and z world components of the two axle
+directions instead; both sets have the same zero set near the upright
+configuration, and the frame-relative one stays well conditioned at any yaw.
+"""
+from __future__ import annotations
+
+from typing import Dict, Optional
+
+import numpy as np
+import pinocchio as pin
+
+from .model import BicycleData, BicycleModel, ModelError
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: Newton tolerance on the holonomic residual [m or -]; round-off level.
+HOLONOMIC_TOL = 1e-13
+#: Coordinates solved from the holonomic constraints.
+DEPENDENT_CONFIG = ("gamma", "x_f", "y_f", "theta_f", "phi_f")
+
+
+class ConfigurationError(ModelError):
+    """No admissible configuration exists for the requested coordinates."""
+
+
+def _cross(a, b) -> np.ndarray:
+    """3-vector cross product (np.cross costs ~10 us of argument handling)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def update_kinematics(model: BicycleModel, data: BicycleData, q: np.ndarray) -> None:
+    """Forward kinematics, joint Jacobians and frame placements at ``q`` (seed order)."""
+    pm, pd = model.pin_model, data.pin_data
+    pin.computeJointJacobians(pm, pd, model.to_pin(np.asarray(q, dtype=float)))
+    pin.updateFramePlacements(pm, pd)
+
+
+def frame_jacobian(model: BicycleModel, data: BicycleData, frame: str) -> np.ndarray:
+    """Jacobian of a frame, shape (6, nq), world-aligned axes at the frame origin, seed column order.
+
+    Rows 0-2 give the origin's velocity [m/s], rows 3-5 the angular velocity
+    [rad/s]; requires :func:`update_kinematics` first.
+    """
+    J = pin.getFrameJacobian(model.pin_model, data.pin_data, model.frame_ids[frame], LWA)
+    return J[:, model.pin_pos]
+
+
+def placement(model: BicycleModel, data: BicycleData, frame: str) -> pin.SE3:
+    """World placement of a frame (after :func:`update_kinematics`)."""
+    return data.pin_data.oMf[model.frame_ids[frame]]
+
+
+def holonomic_residual(model: BicycleModel, data: BicycleData, q: np.ndarray,
+                       update: bool = True) -> np.ndarray:
+    """Holonomic constraints ``f(q)``, shape (5,): centre gap [m], axle misalignment [-]."""
+    if update:
+        pm, pd = model.pin_model, data.pin_data
+        pin.framesForwardKinematics(pm, pd, model.to_pin(np.asarray(q, dtype=float)))
+    oR = placement(model, data, "front_axle_R")
+    oF = placement(model, data, "front_hub")
+    a_F_in_R = oR.rotation.T @ oF.rotation[:, 1]
+    return np.concatenate([oR.translation - oF.translation, [a_F_in_R[0], a_F_in_R[2]]])
+
+
+def holonomic_jacobian(model: BicycleModel, data: BicycleData) -> np.ndarray:
+    """Exact Jacobian of :func:`holonomic_residual`, shape (5, nq) (after :func:`update_kinematics`)."""
+    JR = frame_jacobian(model, data, "front_axle_R")
+    JF = frame_jacobian(model, data, "front_hub")
+    RR = placement(model, data, "front_axle_R").rotation
+    aF = placement(model, data, "front_hub").rotation[:, 1]
+    # d(R_R^T a_F) = R_R^T (omega_F - omega_R) x a_F = -R_R^T [a_F]x (J_F - J_R) dq
+    dang = -RR.T @ _skew(aF) @ (JF[3:] - JR[3:])
+    return np.vstack([JR[:3] - JF[:3], dang[[0, 2]]])
+
+
+def wheel_axles(model: BicycleModel, data: BicycleData, q: Optional[np.ndarray] = None) -> Dict[str, np.ndarray]:
+    """Unit axle directions of the wheels, world axes, shape (3,) each.
+
+    Keys: ``rear``; ``front`` (through the front tree) and ``front_R``
+    (through the rear tree: rear frame and steering column).
+    """
+    if q is not None:
+        pin.framesForwardKinematics(model.pin_model, data.pin_data, model.to_pin(np.asarray(q, float)))
+    return {
+        "rear": placement(model, data, "rear_wheel").rotation[:, 1].copy(),
+        "front": placement(model, data, "front_hub").rotation[:, 1].copy(),
+        "front_R": placement(model, data, "front_axle_R").rotation[:, 1].copy(),
+    }
+
+
+def _lowest_point(centre: np.ndarray, axle: np.ndarray, radius: float) -> np.ndarray:
+    # the rim point farthest down: centre - R * (unit of e_z projected on the wheel plane)
+    up = np.array([0.0, 0.0, 1.0]) - axle[2] * axle
+    n = np.linalg.norm(up)
+    if n < 1e-12:
+        raise ConfigurationError("wheel lies flat on the ground: contact point undefined")
+    return centre - radius * up / n
+
+
+def contact_points(model: BicycleModel, data: BicycleData, q: Optional[np.ndarray] = None) -> Dict[str, np.ndarray]:
+    """Wheel-ground contact points from the wheel geometry, world, shape (3,) each [m].
+
+    The lowest rim point of each wheel disc, computed from its centre and
+    axle: ``rear``; ``front`` through the front tree; ``front_R`` through
+    the rear frame and steering column.  On an admissible configuration all
+    three have ``z = 0`` and ``front == front_R``.
+    """
+    if q is not None:
+        pin.framesForwardKinematics(model.pin_model, data.pin_data, model.to_pin(np.asarray(q, float)))
+    p = model.params
+    ax = wheel_axles(model, data)
+    return {
+        "rear": _lowest_point(placement(model, data, "rear_wheel").translation, ax["rear"], p.rear_wheel.radius),
+        "front": _lowest_point(placement(model, data, "front_hub").translation, ax["front"], p.front_wheel.radius),
+        "front_R": _lowest_point(placement(model, data, "front_axle_R").translation, ax["front_R"],
+                                 p.front_wheel.radius),
+    }
+
+
+def reference_configuration(model: BicycleModel) -> np.ndarray:
+    """The upright equilibrium: all coordinates zero except ``x_f = w``, shape (nq,)."""
+    q = np.zeros(model.nq)
+    q[model.idx["x_f"]] = model.params.geometry.wheelbase
+    return q
+
+
+def _initial_guess(model: BicycleModel, q: np.ndarray) -> np.ndarray:
+    i = model.idx
+    g = model.params.geometry
+    th, d = q[i["theta_r"]], q[i["delta"]]
+    q = q.copy()
+    q[i["gamma"]] = 0.0
+    # small-angle estimates: heading change cos(a) * delta, lateral offset from the trail
+    q[i["theta_f"]] = th - np.cos(g.head_angle) * d
+    q[i["phi_f"]] = q[i["phi_r"]]
+    q[i["x_f"]] = q[i["x_r"]] + g.wheelbase * np.cos(th)
+    q[i["y_f"]] = q[i["y_r"]] + g.wheelbase * np.sin(th)
+    return q
+
+
+def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray, *,
+                          tol: float = HOLONOMIC_TOL, max_iter: int = 50, polish: bool = False) -> np.ndarray:
+    """Solve the holonomic constraints for the dependent coordinates.
+
+    Newton's method (with step halving) on ``(gamma, x_f, y_f, theta_f,
+    phi_f)``, starting from ``q``; all other coordinates are kept.
+
+    Parameters
+    ----------
+    q : ndarray, shape (nq,)
+        Starting point, seed order.
+
+    polish : bool
+        Take one more full Newton step after convergence (quadratic
+        convergence then leaves round-off only); used by finite differences.
+
+    Returns
+    -------
+    ndarray, shape (nq,)
+        An admissible configuration, ``|f(q)|_inf <= tol``.
+
+    Raises
+    ------
+    ConfigurationError
+        If Newton's method does not converge (no admissible configuration
+        near ``q``, e.g. a steer or roll angle the frame cannot reach).
+    """
+    q = np.array(q, dtype=float)
+    if q.shape != (model.nq,):
+        raise ModelError(f"q must have shape ({model.nq},), got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ModelError("q must be finite")
+    dep = np.array([model.idx[n] for n in DEPENDENT_CONFIG])
+    r = holonomic_residual(model, data, q)
+    err = np.max(np.abs(r))
+    for _ in range(max_iter):
+        if err <= tol:
+            if polish:
+                update_kinematics(model, data, q)
+                J = holonomic_jacobian(model, data)[:, dep]
+                q[dep] -= np.linalg.solve(J, r)
+            return q
+        update_kinematics(model, data, q)
+        J = holonomic_jacobian(model, data)[:, dep]
+        try:
+            step = np.linalg.solve(J, r)
+        except np.linalg.LinAlgError:
+            break
+        lam = 1.0
+        while lam > 1e-4:
+            q_try = q.copy()
+            q_try[dep] -= lam * step
+            r_try = holonomic_residual(model, data, q_try)
+            e_try = np.max(np.abs(r_try))
+            if np.isfinite(e_try) and e_try < err:
+                q, r, err = q_try, r_try, e_try
+                break
+            lam *= 0.5
+        else:
+            break
+    if err <= tol:
+        return q
+    raise ConfigurationError(
+        "no admissible configuration found: holonomic residual "
+        f"{err:.3e} > {tol:.1e} after Newton's method (phi_r={q[model.idx['phi_r']]:.4g}, "
+        f"delta={q[model.idx['delta']]:.4g}); the requested roll/steer may be out of reach"
+    )
+
+
+def complete_configuration(model: BicycleModel, data: BicycleData, *, x_r: float = 0.0, y_r: float = 0.0,
+                           theta_r: float = 0.0, phi_r: float = 0.0, psi_r: float = 0.0,
+                           delta: float = 0.0, rho: float = 0.0, psi_f: float = 0.0,
+                           q_guess: Optional[np.ndarray] = None, tol: float = HOLONOMIC_TOL) -> np.ndarray:
+    """Complete a configuration from its independent coordinates (Newton's method).
+
+    Parameters
+    ----------
+    x_r, y_r : float
+        Rear contact point [m].
+    theta_r, phi_r, psi_r, delta, rho, psi_f : float
+        Yaw, roll, rear-wheel angle, steer, lean, front-wheel angle [rad].
+        ``rho`` must be 0 for a rigid rider.
+    q_guess : ndarray, shape (nq,), optional
+        Starting point for the dependent coordinates.
+
+    Returns
+    -------
+    ndarray, shape (nq,)
+        Admissible configuration in the seed's order.
+    """
+    vals = dict(x_r=x_r, y_r=y_r, theta_r=theta_r, phi_r=phi_r, psi_r=psi_r, delta=delta, rho=rho, psi_f=psi_f)
+    for k, v in vals.items():
+        if not np.isfinite(v):
+            raise ModelError(f"{k} must be finite, got {v!r}")
+    if not model.has_rider and rho != 0.0:
+        raise ModelError("this model has a rigid rider: rho must be 0")
+    q = np.zeros(model.nq) if q_guess is None else np.array(q_guess, dtype=float)
+    for k, v in vals.items():
+        if k in model.idx:
+            q[model.idx[k]] = v
+    if q_guess is None:
+        q = _initial_guess(model, q)
+    return project_configuration(model, data, q, tol=tol)

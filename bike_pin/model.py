@@ -1,0 +1,182 @@
+"""The model object: a Pinocchio model of the bicycle plus index maps.
+
+As in Pinocchio, the model is built once and never changes; the mutable
+workspace is :class:`BicycleData`, made by :meth:`BicycleModel.create_data`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, Tuple
+
+import numpy as np
+import pinocchio as pin
+
+from .params import BicycleParams, resolve_params
+from .urdf import urdf_string
+
+#: The seed's 13 generalized coordinates, in its order (Sec. 2.1).
+Q_NAMES_RIDER = ("x_r", "y_r", "theta_r", "phi_r", "psi_r", "gamma", "delta", "rho",
+                 "x_f", "y_f", "theta_f", "phi_f", "psi_f")
+#: Independent speeds q_dot_d (Sec. 2.4), in the order of Eq. 10.
+V_NAMES_RIDER = ("phi_r", "psi_r", "delta", "rho")
+#: Actuated coordinates (tau_delta, tau_rho).
+TAU_NAMES_RIDER = ("delta", "rho")
+
+
+class ModelError(ValueError):
+    """The model cannot be built or a state does not fit it."""
+
+
+@dataclass(frozen=True, eq=False)
+class BicycleModel:
+    """Immutable description of the bicycle: Pinocchio model and index maps.
+
+    Attributes
+    ----------
+    params : BicycleParams
+    pin_model : pinocchio.Model
+        Two kinematic trees (rear: x_r ... rho, front: x_f ... psi_f).
+    urdf : str
+        The URDF text the model was built from.
+    q_names : tuple of str
+        Generalized coordinates (13 with a leaning rider, 12 without).
+    v_names : tuple of str
+        Independent speeds ``(phi_r, psi_r, delta[, rho])``.
+    tau_names : tuple of str
+        Actuated coordinates ``(delta[, rho])``.
+    idx_d, idx_k : ndarray of int
+        Positions of the independent / dependent coordinates in ``q``.
+    idx_tau : ndarray of int
+        Positions of the actuated coordinates in ``q``.
+    frame_ids : dict
+        Pinocchio frame ids of the links the constraints use.
+    pin_pos : ndarray of int, shape (nq,)
+        ``pin_pos[i]`` is the Pinocchio index of seed coordinate ``i``:
+        ``q_pin[pin_pos] = q`` and ``M = M_pin[pin_pos][:, pin_pos]``.
+    seed_of_pin : ndarray of int, shape (nq,)
+        The inverse map: ``q_pin = q[seed_of_pin]``.
+    """
+
+    params: BicycleParams
+    pin_model: pin.Model
+    urdf: str
+    q_names: Tuple[str, ...]
+    v_names: Tuple[str, ...]
+    tau_names: Tuple[str, ...]
+    idx: Dict[str, int]
+    idx_d: np.ndarray
+    idx_k: np.ndarray
+    idx_tau: np.ndarray
+    frame_ids: Dict[str, int]
+    pin_pos: np.ndarray
+    seed_of_pin: np.ndarray
+
+    @property
+    def nq(self) -> int:
+        """Number of generalized coordinates (13 or 12)."""
+        return len(self.q_names)
+
+    @property
+    def n_speeds(self) -> int:
+        """Number of independent speeds (4 or 3)."""
+        return len(self.v_names)
+
+    @property
+    def n_tau(self) -> int:
+        """Number of actuators (2 or 1)."""
+        return len(self.tau_names)
+
+    @property
+    def has_rider(self) -> bool:
+        return self.params.rider is not None
+
+    def to_pin(self, q: np.ndarray) -> np.ndarray:
+        """Seed-ordered coordinates -> Pinocchio's order."""
+        return q[self.seed_of_pin]
+
+    def create_data(self) -> "BicycleData":
+        """A fresh workspace for the algorithms."""
+        return BicycleData(self)
+
+    def __repr__(self) -> str:
+        return f"BicycleModel(params={self.params.name!r}, nq={self.nq}, n_speeds={self.n_speeds})"
+
+
+class BicycleData:
+    """Mutable workspace: the Pinocchio data plus caches of one evaluation."""
+
+    def __init__(self, model: BicycleModel) -> None:
+        self.pin_data = model.pin_model.createData()
+        self.zero_v = np.zeros(model.nq)
+        #: the last evaluated reduced-dynamics terms (see dynamics.reduced_terms)
+        self.terms = None
+
+
+def build_model(params) -> BicycleModel:
+    """Build the model from parameters, a preset name or a TOML path.
+
+    Parameters
+    ----------
+    params : BicycleParams or str
+        A parameter set, a preset name (``"seed"``, ``"meijaard2007"``) or
+        the path of a TOML parameter file.
+
+    Returns
+    -------
+    BicycleModel
+    """
+    params = resolve_params(params)
+    text = urdf_string(params)
+    pm = pin.buildModelFromXML(text)
+    pm.gravity = pin.Motion(np.array([0.0, 0.0, -params.gravity, 0.0, 0.0, 0.0]))
+    if params.rider is not None:
+        q_names, v_names, tau_names = Q_NAMES_RIDER, V_NAMES_RIDER, TAU_NAMES_RIDER
+    else:
+        q_names = tuple(n for n in Q_NAMES_RIDER if n != "rho")
+        v_names = tuple(n for n in V_NAMES_RIDER if n != "rho")
+        tau_names = ("delta",)
+    # Pinocchio orders joints depth-first as it parses the tree; map names to
+    # their q indices and reorder to the seed's order through the index maps.
+    pin_idx = {}
+    for jid in range(1, pm.njoints):
+        name = pm.names[jid]
+        pin_idx[name] = pm.joints[jid].idx_q
+    if set(pin_idx) != set(q_names):
+        raise ModelError(f"URDF joints {sorted(pin_idx)} do not match coordinates {sorted(q_names)}")
+    # Pinocchio orders the joints as it walks the tree (children sorted by
+    # name), not in the seed's order: keep both maps.
+    pin_pos = np.array([pin_idx[n] for n in q_names])  # seed index -> pin index
+    seed_of_pin = np.empty_like(pin_pos)
+    seed_of_pin[pin_pos] = np.arange(len(q_names))  # pin index -> seed index
+    idx = {n: i for i, n in enumerate(q_names)}
+    idx_d = np.array([idx[n] for n in v_names])
+    idx_k = np.array([i for i in range(len(q_names)) if i not in set(idx_d.tolist())])
+    idx_tau = np.array([idx[n] for n in tau_names])
+    frames = {}
+    for name in ("rear_roll", "rear_wheel", "rear_frame", "front_frame", "front_axle_R",
+                 "front_roll", "front_hub", "front_wheel", "rider"):
+        if name == "rider" and params.rider is None:
+            continue
+        if not pm.existFrame(name):
+            raise ModelError(f"frame {name!r} missing from the generated URDF")
+        frames[name] = pm.getFrameId(name)
+    return BicycleModel(
+        params=params,
+        pin_model=pm,
+        urdf=text,
+        q_names=q_names,
+        v_names=v_names,
+        tau_names=tau_names,
+        idx=idx,
+        idx_d=idx_d,
+        idx_k=idx_k,
+        idx_tau=idx_tau,
+        frame_ids=frames,
+        pin_pos=pin_pos,
+        seed_of_pin=seed_of_pin,
+    )
+
+
+def create_data(model: BicycleModel) -> BicycleData:
+    """Free-function spelling of :meth:`BicycleModel.create_data`."""
+    return model.create_data()

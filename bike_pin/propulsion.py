@@ -1,0 +1,183 @@
+"""Propulsion from rest by steering (seed Sec. 4) and path following by counter-steering (Sec. 5).
+
+Schedules (each switch is a segment boundary of the integrator):
+
+* ``propulsion``: steering gait (Eq. 16-17) until ``switch_time``, then the
+  ``io-phi-rho`` controller (Sec. 4.3) to the end.
+* ``circle``: as ``propulsion``, then from ``track_time`` the ``io-phi-rho``
+  controller tracks the roll ``phi_d = atan(omega_d V / g)`` of Eq. 19 for a
+  desired yaw rate ``omega_d``.
+* ``lane-change``: as ``propulsion``, then from ``track_time`` ``omega_d``
+  follows Eq. 20, ``omega_d = K_p^w (y_d - y_r) - K_d^w V sin(theta_r)``.
+
+Sign conventions: positive yaw ``theta_r`` is counter-clockwise seen from
+above, positive roll tilts left, so a left (counter-clockwise) turn,
+``omega_d > 0``, needs ``phi_d > 0``.  Eq. 20 as printed has ``+K_d^w``:
+with ``y_dot = V sin(theta_r)`` that is anti-damping for a positive gain,
+so we write the damping term with a minus sign and a positive gain.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from .control import SteeringGaitLaw, design_pole_placement, make_io_law
+from .kinematics import complete_configuration
+from .linear import linearize
+from .model import build_model
+from .scenarios import ScenarioError, _max_abs, _opt, summarize
+from .simulate import Segment, simulate
+
+#: Eq. 20 gains: with V ~ 2.5 m/s they give lateral error dynamics
+#: e'' + V K_d e' + V K_p e = 0 with a double pole near -0.5 1/s, slow
+#: against the roll loop (double pole at -4 1/s) so the roll follows phi_d.
+LANE_KP = 0.1  # [1/(m s)]
+LANE_KD = 0.4  # [1/m]
+#: Largest roll the path follower may ask for [rad].
+PHI_D_MAX = 0.3
+
+
+def _initial_state(model, opts):
+    delta0 = float(_opt(opts, "initial_steer"))
+    q0 = complete_configuration(model, model.create_data(), delta=delta0, psi_r=-1e-4)
+    v0 = np.zeros(model.n_speeds)
+    v0[model.v_names.index("phi_r")] = float(_opt(opts, "roll_rate", -0.1))
+    return q0, v0
+
+
+def _propulsion_segments(model, opts):
+    if not model.has_rider:
+        raise ScenarioError(f"propulsion needs a leaning rider; params {model.params.name!r} have none")
+    lin = linearize(model)
+    K = design_pole_placement(lin)
+    gait = SteeringGaitLaw(model, K, amplitude=float(_opt(opts, "amplitude")),
+                           frequency=float(_opt(opts, "frequency")), Kp=float(_opt(opts, "steer_kp")),
+                           Kd=float(_opt(opts, "steer_kd")), feedforward=bool(_opt(opts, "feedforward")))
+    switch = float(_opt(opts, "switch_time"))
+    if switch <= 0:
+        raise ScenarioError(f"--switch-time must be > 0, got {switch}")
+    return [Segment(switch, gait, "gait")], K
+
+
+def _speed(model, v):
+    return -model.params.rear_wheel.radius * v[model.v_names.index("psi_r")]
+
+
+def _finish(model, res, scenario, opts, K):
+    s = summarize(res, scenario, model)
+    V = -model.params.rear_wheel.radius * res.speed("psi_r")
+    sw = float(_opt(opts, "switch_time"))
+    k = int(np.searchsorted(res.t, sw - 1e-9))
+    s["speed_at_switch"] = float(V[min(k, len(V) - 1)]) if res.t[-1] >= sw - 1e-9 else None
+    s["final_speed"] = float(V[-1])
+    s["max_abs"] = _max_abs(res)
+    s["pole_placement_gain"] = K.tolist()
+    s["settings"] = {o: _opt(opts, o) for o in ("amplitude", "frequency", "switch_time", "steer_kp",
+                                                  "steer_kd", "feedforward", "initial_steer", "roll_rate")}
+    return s
+
+
+def run_propulsion(params=None, progress=None, **opts):
+    """Sec. 4.4: gait for ``switch_time`` s, then ``io-phi-rho``; ``duration`` s in all (default 20)."""
+    model = build_model(params if params is not None else "seed")
+    q0, v0 = _initial_state(model, opts)
+    segs, K = _propulsion_segments(model, opts)
+    duration = float(_opt(opts, "duration", 20.0))
+    if duration <= segs[0].t_end:
+        raise ScenarioError(f"--duration ({duration}) must exceed --switch-time ({segs[0].t_end})")
+    segs.append(Segment(duration, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
+    res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
+                   progress=progress, meta={"scenario": "propulsion", "params": model.params.name})
+    return res, _finish(model, res, "propulsion", opts, K)
+
+
+def _path_run(model, opts, scenario, reference, default_duration):
+    q0, v0 = _initial_state(model, opts)
+    segs, K = _propulsion_segments(model, opts)
+    track = float(_opt(opts, "track_time"))
+    duration = float(_opt(opts, "duration", default_duration))
+    if not segs[0].t_end < track < duration:
+        raise ScenarioError(f"need switch_time < track_time < duration, got {segs[0].t_end}, {track}, {duration}")
+    segs.append(Segment(track, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
+    segs.append(Segment(duration, make_io_law(model, "io-phi-rho", reference=reference), scenario))
+    res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
+                   meta={"scenario": scenario, "params": model.params.name}, progress=None
+                   if opts.get("_progress") is None else opts["_progress"])
+    return res, K
+
+
+def _roll_for_yaw_rate(model, omega, V):
+    """Eq. 19: ``phi_d = atan(omega_d^2 R_c / g) = atan(omega_d V / g)`` (with sign), rho_d = 0."""
+    phi = math.atan(omega * V / model.params.gravity)
+    return max(-PHI_D_MAX, min(PHI_D_MAX, phi))
+
+
+def fit_circle(x: np.ndarray, y: np.ndarray):
+    """Least-squares circle through points (Kasa fit): ``(xc, yc, radius)`` [m]."""
+    A = np.column_stack([x, y, np.ones_like(x)])
+    b = x ** 2 + y ** 2
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    xc, yc = sol[0] / 2, sol[1] / 2
+    return float(xc), float(yc), float(math.sqrt(sol[2] + xc ** 2 + yc ** 2))
+
+
+def run_circle(params=None, progress=None, **opts):
+    """Sec. 5, Fig. 8: after propulsion, hold the roll of Eq. 19 for yaw rate ``yaw_rate``."""
+    model = build_model(params if params is not None else "seed")
+    omega = float(_opt(opts, "yaw_rate"))
+    if omega == 0:
+        raise ScenarioError("--yaw-rate must be non-zero")
+    ip = model.v_names.index("psi_r")
+    R = model.params.rear_wheel.radius
+
+    def reference(t, q, v):
+        return np.array([_roll_for_yaw_rate(model, omega, -R * v[ip]), 0.0])
+
+    opts["_progress"] = progress
+    res, K = _path_run(model, opts, "circle", reference, 40.0)
+    s = _finish(model, res, "circle", opts, K)
+    track = float(_opt(opts, "track_time"))
+    V = -R * res.speed("psi_r")
+    sel = res.t >= max(track + 0.5 * (res.t[-1] - track), track + 5.0)
+    if res.success and np.count_nonzero(sel) > 10:
+        _, _, rad = fit_circle(res.coord("x_r")[sel], res.coord("y_r")[sel])
+        s["radius_measured"] = rad
+        s["radius_expected"] = float(np.mean(V[sel]) / abs(omega))
+        s["yaw_rate_measured"] = float(np.mean(np.gradient(res.coord("theta_r")[sel], res.t[sel])))
+    else:
+        s["radius_measured"] = None
+        s["radius_expected"] = None
+    s["yaw_rate_desired"] = omega
+    return res, s
+
+
+def run_lane_change(params=None, progress=None, **opts):
+    """Sec. 5, Fig. 9: from ``track_time`` converge on ``y = y_d`` by Eq. 19-20."""
+    model = build_model(params if params is not None else "seed")
+    y_d = float(_opt(opts, "y_d"))
+    ip = model.v_names.index("psi_r")
+    iy, ith = model.idx["y_r"], model.idx["theta_r"]
+    R = model.params.rear_wheel.radius
+
+    def reference(t, q, v):
+        V = -R * v[ip]
+        omega = LANE_KP * (y_d - q[iy]) - LANE_KD * V * math.sin(q[ith])
+        return np.array([_roll_for_yaw_rate(model, omega, V), 0.0])
+
+    opts = dict(opts)
+    opts.setdefault("track_time", None)
+    if opts.get("track_time") is None:
+        opts["track_time"] = 15.0
+    opts["_progress"] = progress
+    res, K = _path_run(model, opts, "lane-change", reference, 40.0)
+    s = _finish(model, res, "lane-change", opts, K)
+    s["y_d"] = y_d
+    s["final_y_error"] = float(res.coord("y_r")[-1] - y_d)
+    track = float(opts["track_time"])
+    after = res.t >= track
+    th = res.coord("theta_r")[after]
+    # counter-steering: the heading first turns away from the target side
+    s["initial_heading_turn"] = float(th[np.argmax(np.abs(th - th[0]) > 1e-3)] - th[0]) if th.size else None
+    return res, s

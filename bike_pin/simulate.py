@@ -1,0 +1,411 @@
+"""Simulation of the reduced dynamics, in the manner of ``scipy.integrate.solve_ivp``.
+
+The state is ``y = (q, v)``: all ``nq`` coordinates and the independent
+speeds.  Each right-hand side evaluation first projects ``q`` on the
+holonomic constraint manifold (Newton's method on the five dependent
+coordinates, one iteration from the integrated guess), then evaluates
+Eq. 9 there; ``q_dot = Gamma(q) v`` keeps the nonholonomic constraints.
+The stored trajectory is the projected one.
+
+Integration runs step by step with SciPy's ``OdeSolver`` classes (chosen
+by name), so a run can report progress, stop on events (a fall, a
+controller's own terminal condition), switch controllers at given times
+(the solver restarts at each switch: a segment boundary) and keep what it
+has computed when interrupted with Ctrl-C.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+from scipy import integrate
+from scipy.optimize import brentq
+
+from .dynamics import energy, reduced_terms
+from .kinematics import holonomic_residual, project_configuration
+from .model import BicycleModel, ModelError
+from .nullspace import SingularConstraintError
+
+#: Integrators available by name (SciPy's explicit and implicit solvers).
+METHODS = {"DOP853": integrate.DOP853, "RK45": integrate.RK45, "RK23": integrate.RK23,
+           "Radau": integrate.Radau, "BDF": integrate.BDF, "LSODA": integrate.LSODA}
+
+#: Default roll angle past which the bicycle counts as fallen [rad].
+FALL_ANGLE = 1.0
+#: Residual below which the integrated configuration is used as is [m, -].
+PROJECTION_TOL = 1e-13
+
+
+class SimulationError(ModelError):
+    """Bad simulation input."""
+
+
+class _Stop(Exception):
+    def __init__(self, status: str, message: str):
+        super().__init__(message)
+        self.status = status
+        self.message = message
+
+
+@dataclass
+class TerminalEvent:
+    """A terminal condition: the run stops where ``fun(t, q, v)`` changes sign.
+
+    Attributes
+    ----------
+    name : str
+        Status the run ends with (``"fell"``, ``"steer_singular"``...).
+    fun : callable ``(t, q, v) -> float``
+    message : str
+        Human-readable reason, formatted with ``t``.
+    """
+
+    name: str
+    fun: Callable[[float, np.ndarray, np.ndarray], float]
+    message: str = "event {name} at t = {t:.6g} s"
+
+
+@dataclass
+class Segment:
+    """Run ``law`` until ``t_end`` [s] (``law(t, q, v, terms) -> tau`` or None for no input)."""
+
+    t_end: float
+    law: Optional[Callable] = None
+    name: str = ""
+
+
+@dataclass
+class SimulationResult:
+    """Result of :func:`simulate` (cf. ``scipy.integrate.OdeResult``).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Output times [s].
+    q : ndarray, shape (N, nq)
+        Coordinates (seed order, projected on the holonomic constraints).
+    v : ndarray, shape (N, n_speeds)
+        Independent speeds [rad/s].
+    qdot : ndarray, shape (N, nq)
+        ``Gamma(q) v``.
+    tau : ndarray, shape (N, n_tau)
+        Inputs applied [N m].
+    energy : ndarray, shape (N,)
+        ``T + V`` [J].
+    holonomic_residual : ndarray, shape (N,)
+        ``max |f(q)|`` of the stored configuration [m, -].
+    nonholonomic_residual : ndarray, shape (N,)
+        ``max |A_nh(q) q_dot|`` [m/s].
+    projection_correction : float
+        Largest change Newton's projection made to an integrated
+        configuration (the drift the projection removed) [m, rad].
+    status : str
+        ``"finished"``, ``"fell"``, ``"interrupted"``, ``"singular"``,
+        ``"failed"`` or a controller's event name.
+    message : str
+    success : bool
+        True if the run reached its final time.
+    t_event : float or None
+        Time of the terminal event.
+    rhs_evaluations : int
+    wall_time_s : float
+    segments : list of (name, t_start, t_end)
+    q_names, v_names, tau_names : tuple of str
+    meta : dict
+        Scenario settings (JSON-serializable).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    energy: np.ndarray
+    holonomic_residual: np.ndarray
+    nonholonomic_residual: np.ndarray
+    projection_correction: float
+    status: str
+    message: str
+    success: bool
+    t_event: Optional[float]
+    rhs_evaluations: int
+    wall_time_s: float
+    segments: List[Tuple[str, float, float]]
+    q_names: Tuple[str, ...]
+    v_names: Tuple[str, ...]
+    tau_names: Tuple[str, ...]
+    meta: Dict = field(default_factory=dict)
+
+    def coord(self, name: str) -> np.ndarray:
+        """Time series of a coordinate by name, shape (N,)."""
+        return self.q[:, self.q_names.index(name)]
+
+    def speed(self, name: str) -> np.ndarray:
+        """Time series of an independent speed by name, shape (N,)."""
+        return self.v[:, self.v_names.index(name)]
+
+    def save(self, path) -> None:
+        """Write an ``.npz`` file atomically (temporary file, then rename)."""
+        arrays = dict(
+            t=self.t, q=self.q, v=self.v, qdot=self.qdot, tau=self.tau, energy=self.energy,
+            holonomic_residual=self.holonomic_residual, nonholonomic_residual=self.nonholonomic_residual,
+            q_names=np.array(self.q_names), v_names=np.array(self.v_names),
+            tau_names=np.array(self.tau_names),
+        )
+        info = dict(status=self.status, message=self.message, success=self.success,
+                    t_event=self.t_event, rhs_evaluations=self.rhs_evaluations,
+                    wall_time_s=self.wall_time_s, segments=self.segments,
+                    projection_correction=self.projection_correction, meta=self.meta)
+        arrays["info"] = np.array(json.dumps(info))
+        atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+
+    @classmethod
+    def load(cls, path) -> "SimulationResult":
+        """Read a file written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            info = json.loads(str(z["info"]))
+            kw = {k: z[k] for k in ("t", "q", "v", "qdot", "tau", "energy", "holonomic_residual",
+                                    "nonholonomic_residual")}
+            names = {k: tuple(str(x) for x in z[k]) for k in ("q_names", "v_names", "tau_names")}
+        info["segments"] = [tuple(s) for s in info["segments"]]
+        return cls(**kw, **names, **info)
+
+
+def atomic_write(path, writer: Callable) -> None:
+    """Write ``path`` through ``writer(fileobj)`` into a temporary file, then rename.
+
+    A crash or interrupt leaves either the old file or none, never a
+    truncated one.
+    """
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            writer(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+class _Rhs:
+    """The ODE right-hand side with projection, counting its evaluations."""
+
+    def __init__(self, model: BicycleModel, law):
+        self.model = model
+        self.data = model.create_data()
+        self.law = law
+        self.nfev = 0
+        self.max_correction = 0.0
+        n = model.nq
+        self.n = n
+
+    def project(self, y):
+        m = self.model
+        q = y[: self.n]
+        r = holonomic_residual(m, self.data, q)
+        if np.max(np.abs(r)) > PROJECTION_TOL:
+            qp = project_configuration(m, self.data, q)
+            self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
+            q = qp
+        return q, y[self.n:]
+
+    def state(self, t, y):
+        m = self.model
+        q, v = self.project(y)
+        terms = reduced_terms(m, self.data, q, v)
+        tau = np.zeros(m.n_tau) if self.law is None else np.asarray(self.law(t, q, v, terms), dtype=float)
+        return q, v, terms, tau
+
+    def __call__(self, t, y):
+        self.nfev += 1
+        _, _, terms, tau = self.state(t, y)
+        return np.concatenate([terms.qdot, terms.accelerations(tau)])
+
+
+def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float = None, *,
+             segments: Optional[Sequence[Segment]] = None, law=None, method: str = "DOP853",
+             rtol: float = 1e-9, atol: float = 1e-10, max_step: float = 0.05, dt_out: float = 0.01,
+             fall_angle: float = FALL_ANGLE, events: Sequence[TerminalEvent] = (),
+             progress: Optional[Callable[[float, float], None]] = None,
+             meta: Optional[dict] = None) -> SimulationResult:
+    """Integrate the reduced dynamics from ``(q0, v0)``.
+
+    Parameters
+    ----------
+    model : BicycleModel
+    q0 : ndarray, shape (nq,)
+        Initial configuration; projected on the holonomic constraints.
+    v0 : ndarray, shape (n_speeds,)
+        Initial independent speeds [rad/s].
+    t_end : float, optional
+        Final time [s] for a single segment with input ``law``.
+    segments : sequence of Segment, optional
+        Controller schedule; each segment restarts the integrator.
+    law : callable, optional
+        ``law(t, q, v, terms) -> tau``; ``None`` for unforced motion.
+    method : str
+        A key of :data:`METHODS`.
+    rtol, atol, max_step : float
+        Passed to the SciPy solver.
+    dt_out : float
+        Output sampling period [s].
+    fall_angle : float
+        ``|phi_r|`` past which the run stops with status ``"fell"`` [rad].
+    events : sequence of TerminalEvent
+        Further terminal conditions (a law may also carry its own in
+        ``law.events``).
+    progress : callable ``(t, t_end) -> None``, optional
+        Called after every accepted step.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    if method not in METHODS:
+        raise SimulationError(f"unknown integrator {method!r}; valid: {', '.join(METHODS)}")
+    if segments is None:
+        if t_end is None:
+            raise SimulationError("give t_end or segments")
+        segments = [Segment(float(t_end), law, "main")]
+    for s in segments:
+        if not np.isfinite(s.t_end):
+            raise SimulationError(f"segment end time must be finite, got {s.t_end!r}")
+    if not (dt_out > 0 and np.isfinite(dt_out)):
+        raise SimulationError(f"dt_out must be > 0, got {dt_out!r}")
+    q0 = np.asarray(q0, dtype=float)
+    v0 = np.asarray(v0, dtype=float)
+    if q0.shape != (model.nq,) or v0.shape != (model.n_speeds,):
+        raise SimulationError(f"q0 must have shape ({model.nq},) and v0 ({model.n_speeds},)")
+    if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
+        raise SimulationError("initial state must be finite")
+    wall0 = time.perf_counter()
+    data = model.create_data()
+    q0 = project_configuration(model, data, q0)
+    i_phi = model.idx["phi_r"]
+    fall = TerminalEvent("fell", lambda t, q, v: fall_angle - abs(q[i_phi]),
+                         "the bicycle fell: |phi_r| reached {angle:.3g} rad at t = {t:.6g} s")
+
+    out_t: List[float] = []
+    out_y: List[np.ndarray] = []
+    out_law: List = []
+    seg_log: List[Tuple[str, float, float]] = []
+    status, message, t_event = "finished", "", None
+    nfev = 0
+    max_corr = 0.0
+    t0 = 0.0
+    y = np.concatenate([q0, v0])
+    next_out = 0.0
+    t_final = segments[-1].t_end
+    try:
+        for seg in segments:
+            if seg.t_end <= t0:
+                continue
+            rhs = _Rhs(model, seg.law)
+            evs = [fall] + list(events) + list(getattr(seg.law, "events", ()))
+
+            def gvals(t, yy):
+                q, v = rhs.project(yy)
+                return np.array([e.fun(t, q, v) for e in evs])
+
+            solver = METHODS[method](rhs, t0, y, seg.t_end, rtol=rtol, atol=atol, max_step=max_step)
+            g_old = gvals(t0, y)
+            if np.any(g_old <= 0):
+                k = int(np.argmax(g_old <= 0))
+                raise _Stop(evs[k].name, evs[k].message.format(name=evs[k].name, t=t0, angle=fall_angle))
+            # emit samples at t0 for this segment's law
+            while next_out <= t0 + 1e-12:
+                out_t.append(t0); out_y.append(y.copy()); out_law.append(seg.law)
+                next_out += dt_out
+            stop = None
+            while solver.status == "running":
+                try:
+                    solver.step()
+                except SingularConstraintError as exc:
+                    raise _Stop("singular", str(exc)) from None
+                if solver.status == "failed":
+                    raise _Stop("failed", f"integrator failed at t = {solver.t:.6g} s")
+                sol = solver.dense_output()
+                t_old, t_new = solver.t_old, solver.t
+                g_new = gvals(t_new, solver.y)
+                t_stop = None
+                hit = np.where((g_old > 0) & (g_new <= 0))[0]
+                if hit.size:
+                    roots = [(brentq(lambda tt: gvals(tt, sol(tt))[k], t_old, t_new, xtol=1e-12), k)
+                             for k in hit]
+                    t_stop, k = min(roots)
+                    e = evs[k]
+                    stop = (e.name, e.message.format(name=e.name, t=t_stop, angle=fall_angle), t_stop)
+                t_lim = t_new if t_stop is None else t_stop
+                while next_out <= t_lim + 1e-12:
+                    out_t.append(next_out); out_y.append(sol(next_out)); out_law.append(seg.law)
+                    next_out += dt_out
+                g_old = g_new
+                if progress is not None:
+                    progress(t_lim, t_final)
+                if stop is not None:
+                    out_t.append(t_stop); out_y.append(sol(t_stop)); out_law.append(seg.law)
+                    break
+            nfev += rhs.nfev
+            max_corr = max(max_corr, rhs.max_correction)
+            seg_log.append((seg.name, t0, float(solver.t if stop is None else stop[2])))
+            if stop is not None:
+                raise _Stop(stop[0], stop[1])
+            t0 = seg.t_end
+            y = solver.y.copy()
+            if not out_t or out_t[-1] < t0 - 1e-12:
+                out_t.append(t0); out_y.append(y.copy()); out_law.append(seg.law)
+    except _Stop as s:
+        status, message = s.status, s.message
+        t_event = out_t[-1] if out_t else t0
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user"
+        t_event = out_t[-1] if out_t else t0
+    if status == "finished":
+        message = f"reached t = {t_final:.6g} s"
+    # post-process the samples on the projected trajectory
+    res = _collect(model, out_t, out_y, out_law)
+    return SimulationResult(
+        t=res["t"], q=res["q"], v=res["v"], qdot=res["qdot"], tau=res["tau"], energy=res["energy"],
+        holonomic_residual=res["hol"], nonholonomic_residual=res["nh"],
+        projection_correction=max_corr, status=status, message=message,
+        success=(status == "finished"), t_event=t_event, rhs_evaluations=nfev,
+        wall_time_s=time.perf_counter() - wall0, segments=seg_log,
+        q_names=model.q_names, v_names=model.v_names, tau_names=model.tau_names,
+        meta=dict(meta or {}),
+    )
+
+
+def _collect(model: BicycleModel, ts, ys, laws) -> dict:
+    data = model.create_data()
+    N = len(ts)
+    out = dict(t=np.array(ts, dtype=float), q=np.zeros((N, model.nq)), v=np.zeros((N, model.n_speeds)),
+               qdot=np.zeros((N, model.nq)), tau=np.zeros((N, model.n_tau)), energy=np.zeros(N),
+               hol=np.zeros(N), nh=np.zeros(N))
+    for i, (t, y, law) in enumerate(zip(ts, ys, laws)):
+        q = project_configuration(model, data, y[: model.nq])
+        v = y[model.nq:]
+        terms = reduced_terms(model, data, q, v)
+        tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
+        out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau
+        out["nh"][i] = float(np.max(np.abs((terms.A @ terms.qdot)[5:])))
+        out["hol"][i] = float(np.max(np.abs(holonomic_residual(model, data, q))))
+        out["energy"][i] = energy(model, data, q, terms.qdot)
+    return out
+
+
+def forward_speed(result: SimulationResult, radius: float) -> np.ndarray:
+    """Forward speed of the rear contact ``-R psi_r_dot`` [m/s], shape (N,)."""
+    return -radius * result.speed("psi_r")
