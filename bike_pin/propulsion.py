@@ -108,6 +108,18 @@ def _path_run(model, opts, scenario, reference, default_duration):
     return res, K
 
 
+#: Speeds of the steady-turn roll table [m/s] (the io-phi-rho controller
+#: is only stable above ~0.58 m/s; runs stay within this range).
+STEADY_TABLE_SPEEDS = np.linspace(0.6, 3.0, 13)
+
+
+def _roll_law(model, opts):
+    law = str(_opt(opts, "roll_law"))
+    if law not in ("steady", "eq19"):
+        raise ScenarioError(f"--roll-law must be 'steady' or 'eq19', got {law!r}")
+    return law
+
+
 def _roll_for_yaw_rate(model, omega, V):
     """Eq. 19: ``phi_d = atan(omega_d^2 R_c / g) = atan(omega_d V / g)`` (with sign), rho_d = 0."""
     phi = math.atan(omega * V / model.params.gravity)
@@ -132,8 +144,14 @@ def run_circle(params=None, progress=None, **opts):
     ip = model.v_names.index("psi_r")
     R = model.params.rear_wheel.radius
 
-    def reference(t, q, v):
-        return np.array([_roll_for_yaw_rate(model, omega, -R * v[ip]), 0.0])
+    if _roll_law(model, opts) == "steady":
+        table = SteadyTurnRoll(model, omega, STEADY_TABLE_SPEEDS)
+
+        def reference(t, q, v):
+            return np.array([table(-R * v[ip]), 0.0])
+    else:
+        def reference(t, q, v):
+            return np.array([_roll_for_yaw_rate(model, omega, -R * v[ip]), 0.0])
 
     opts["_progress"] = progress
     res, K = _path_run(model, opts, "circle", reference, 40.0)
@@ -150,6 +168,8 @@ def run_circle(params=None, progress=None, **opts):
         s["radius_measured"] = None
         s["radius_expected"] = None
     s["yaw_rate_desired"] = omega
+    s["roll_law"] = _roll_law(model, opts)
+    s["mass_centre_height"] = float(model.params.total_com[2])
     return res, s
 
 
@@ -181,3 +201,97 @@ def run_lane_change(params=None, progress=None, **opts):
     # counter-steering: the heading first turns away from the target side
     s["initial_heading_turn"] = float(th[np.argmax(np.abs(th - th[0]) > 1e-3)] - th[0]) if th.size else None
     return res, s
+
+
+def steady_turn(model, speed: float, yaw_rate: float, rho: float = 0.0, tol: float = 1e-11):
+    """Steady turn of the nonlinear model: roll and steer for a yaw rate at a speed.
+
+    Solves, by Newton's method with a central-difference Jacobian, the two
+    conditions of a steady turn with all angle rates zero and the rider held
+    at ``rho``: the roll row of Eq. 9 (which no input enters) balances,
+    ``C~_phi + N~_phi = 0``, and the yaw rate ``theta_r_dot = (Gamma v)_theta``
+    equals ``yaw_rate``.  The steer and lean rows then give the holding
+    torques.  Unlike Eq. 19 it accounts for the steer geometry, the trail,
+    the wheels' spin momentum and the real mass distribution.
+
+    Parameters
+    ----------
+    speed : float
+        Forward speed of the rear contact [m/s], > 0.
+    yaw_rate : float
+        [rad/s]; positive turns left (counter-clockwise).
+
+    Returns
+    -------
+    dict
+        ``phi_r, delta`` [rad], ``tau`` [N m] (holding torques),
+        ``phi_eq19`` [rad] (Eq. 19 for comparison), ``residual``.
+    """
+    from .dynamics import reduced_terms
+    from .kinematics import project_configuration, reference_configuration
+
+    if not speed > 0:
+        raise ScenarioError(f"steady turn needs speed > 0, got {speed!r}")
+    data = model.create_data()
+    ip = model.v_names.index("psi_r")
+    iphi_v = model.v_names.index("phi_r")
+    R = model.params.rear_wheel.radius
+    v = np.zeros(model.n_speeds)
+    v[ip] = -speed / R
+    ith = model.idx["theta_r"]
+
+    def eqs(x):
+        q = reference_configuration(model)
+        q[model.idx["phi_r"]], q[model.idx["delta"]] = x
+        if model.has_rider:
+            q[model.idx["rho"]] = rho
+        q = project_configuration(model, data, q, polish=True)
+        t = reduced_terms(model, data, q, v)
+        return np.array([t.C_tilde[iphi_v] + t.N_tilde[iphi_v], t.qdot[ith] - yaw_rate]), t
+
+    g = model.params.gravity
+    phi19 = math.atan(yaw_rate * speed / g)
+    w = model.params.geometry.wheelbase
+    x = np.array([phi19, -yaw_rate * w / (speed * math.sin(model.params.geometry.head_angle))])
+    for _ in range(60):
+        f, terms = eqs(x)
+        if np.max(np.abs(f)) < tol:
+            break
+        J = np.zeros((2, 2))
+        for j in range(2):
+            e = np.zeros(2)
+            e[j] = 1e-6
+            J[:, j] = (eqs(x + e)[0] - eqs(x - e)[0]) / 2e-6
+        dx = np.linalg.solve(J, f)
+        lam = 1.0
+        while lam > 1e-3 and np.max(np.abs(eqs(x - lam * dx)[0])) >= np.max(np.abs(f)):
+            lam /= 2
+        x = x - lam * dx
+    f, terms = eqs(x)
+    if np.max(np.abs(f)) > 1e-8:
+        raise ScenarioError(f"no steady turn found for v = {speed} m/s, yaw rate {yaw_rate} rad/s")
+    # holding torques from the actuated rows: B~ tau = C~ + N~
+    rhs = terms.C_tilde + terms.N_tilde
+    tau = np.linalg.lstsq(terms.B_tilde, rhs, rcond=None)[0]
+    return {"phi_r": float(x[0]), "delta": float(x[1]), "tau": tau.tolist(), "phi_eq19": phi19,
+            "residual": float(np.max(np.abs(f))),
+            "unbalanced_rows": float(np.max(np.abs(rhs - terms.B_tilde @ tau)))}
+
+
+class SteadyTurnRoll:
+    """``phi_d(V)`` of the steady turn at yaw rate ``omega_d``, tabulated over speed.
+
+    A cubic interpolant over ``speeds`` (the nonlinear steady-turn roll of
+    :func:`steady_turn`), evaluated at the current forward speed.
+    """
+
+    def __init__(self, model, yaw_rate: float, speeds):
+        from scipy.interpolate import CubicSpline
+
+        self.speeds = np.asarray(speeds, dtype=float)
+        self.phi = np.array([steady_turn(model, s, yaw_rate)["phi_r"] for s in self.speeds])
+        self._spline = CubicSpline(self.speeds, self.phi)
+
+    def __call__(self, speed: float) -> float:
+        s = min(max(speed, self.speeds[0]), self.speeds[-1])
+        return float(self._spline(s))

@@ -46,6 +46,8 @@ OPTIONS: Tuple[Option, ...] = (
     Option("yaw_rate", 0.3, "circle: desired yaw rate omega_d [rad/s]"),
     Option("track_time", 16.0, "circle / lane-change: start of path following [s]"),
     Option("y_d", -3.0, "lane-change: target lateral position y_d [m]"),
+    Option("roll_law", "steady", "circle: roll for the yaw rate, 'steady' (nonlinear "
+           "steady turn) or 'eq19' (the seed's Eq. 19)", "choice:steady,eq19"),
     Option("rtol", 1e-9, "integrator relative tolerance"),
     Option("atol", 1e-10, "integrator absolute tolerance"),
 )
@@ -61,6 +63,9 @@ def add_arguments(parser, float_type) -> None:
         flag = "--" + o.name.replace("_", "-")
         if o.kind == "bool":
             parser.add_argument(flag, action="store_true", default=None, help=o.help)
+        elif o.kind.startswith("choice:"):
+            parser.add_argument(flag, choices=o.kind.split(":", 1)[1].split(","), default=None,
+                                help=o.help + f" (default {o.default})")
         else:
             parser.add_argument(flag, type=float_type, default=None, help=o.help + (
                 f" (default {o.default})" if o.default is not None else ""))
