@@ -208,6 +208,24 @@ def cmd_view(args) -> int:
     return view(args)
 
 
+def cmd_sensitivity(args) -> int:
+    from .sensitivity import markdown_table, sensitivity_table
+
+    def progress(i, n):
+        if not args.quiet and sys.stderr.isatty():
+            sys.stderr.write(f"\r{i}/{n} runs")
+            sys.stderr.flush()
+
+    rows = sensitivity_table(args.params, progress=progress)
+    if not args.quiet and sys.stderr.isatty():
+        sys.stderr.write("\n")
+    if args.json:
+        print(_dump({"params": args.params, "rows": rows}))
+    else:
+        print(markdown_table(rows))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
@@ -270,6 +288,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default="out/demo", help="output directory")
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_demo)
+
+    sp = sub.add_parser("sensitivity", help="propulsion outcome, one gait setting varied at a time")
+    params_arg(sp)
+    sp.add_argument("--json", action="store_true")
+    sp.add_argument("--quiet", action="store_true")
+    sp.set_defaults(func=cmd_sensitivity)
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")

@@ -21,34 +21,70 @@ def _save(fig, path) -> None:
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
 
 
+def _ylim(values: np.ndarray, floor: float) -> float:
+    vals = np.abs(values[np.isfinite(values)])
+    if not vals.size:
+        return floor
+    return max(floor, min(float(np.percentile(vals, 99.5)) * 1.15, 60.0))
+
+
 def plot_eigenvalues(res: dict, path, title: str = None) -> None:
-    """Real (solid) and imaginary (dotted) parts of the eigenvalues against speed (Fig. 3-6)."""
+    """Real and imaginary parts of the eigenvalues against speed (seed Fig. 3, 4, 5b, 6).
+
+    Two panels sharing the speed axis: real parts (top) and imaginary parts
+    (bottom), one dot per eigenvalue and speed (no lines, so that branches
+    that cross or swap are not joined wrongly).  Stable intervals are shaded
+    and their ends (the critical speeds) marked and labelled.  If ``res``
+    carries ``zero_dynamics`` (input-output linearized loops) those
+    eigenvalues are drawn in red and the output poles in blue.
+
+    Parameters
+    ----------
+    res : dict
+        :func:`bike_pin.analysis.stability_analysis` output (``speeds``,
+        ``eigenvalues``, ``stable_intervals``, ``params``, ``controller``).
+    path : str or Path
+        PNG file.
+    title : str, optional
+    """
     plt = _plt()
-    speeds = np.asarray(res["speeds"])
-    ev = np.array([np.asarray(e) for e in res["eigenvalues"]])
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    if speeds.size == 1:
-        ax.plot(np.repeat(speeds, ev.shape[1]), ev[0].real, "o", label="Re")
-        ax.plot(np.repeat(speeds, ev.shape[1]), ev[0].imag, "x", label="Im")
-    else:
-        ax.plot(speeds, ev.real, "-", color="C0", lw=1.4)
-        ax.plot(speeds, np.abs(ev.imag), ":", color="C1", lw=1.2)
-        ax.plot([], [], "-", color="C0", label="real part")
-        ax.plot([], [], ":", color="C1", label="|imaginary part|")
+    speeds = np.asarray(res["speeds"], dtype=float)
+    ev = np.array([np.asarray(e, dtype=complex) for e in res["eigenvalues"]])
+    groups = [("eigenvalues", ev, "C0")]
+    if "zero_dynamics" in res:
+        zd = np.array([np.asarray(e, dtype=complex) for e in res["zero_dynamics"]])
+        op = np.array([np.asarray(e, dtype=complex) for e in res["output_poles"]])
+        groups = [("output poles (designed)", op, "C0"), ("zero dynamics", zd, "C3")]
+    fig, (ax_re, ax_im) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True)
+    single = speeds.size == 1
+    for label, e, colour in groups:
+        x = np.repeat(speeds[:, None], e.shape[1], axis=1)
+        kw = dict(ls="none", color=colour, label=label)
+        kw.update(marker="o", ms=5) if single else kw.update(marker=".", ms=1.6)
+        ax_re.plot(x.ravel(), e.real.ravel(), **kw)
+        kw["label"] = None
+        ax_im.plot(x.ravel(), e.imag.ravel(), **kw)
     for lo, hi in res.get("stable_intervals", []):
         a = speeds[0] if lo is None else lo
         b = speeds[-1] if hi is None else hi
-        ax.axvspan(a, b, color="green", alpha=0.08)
-    ax.axhline(0, color="k", lw=0.6)
-    ax.set_xlabel("forward speed v [m/s]")
-    ax.set_ylabel("eigenvalue [1/s]")
-    ax.set_title(title or f"{res['params']}: {res['controller']} (shaded: stable)")
-    re = ev.real[np.isfinite(ev.real)]
-    if re.size:
-        lim = max(10.0, min(np.percentile(np.abs(re), 95) * 1.3, 40.0))
-        ax.set_ylim(-lim, lim)
-    ax.legend(loc="lower left")
-    ax.grid(alpha=0.3)
+        for ax in (ax_re, ax_im):
+            ax.axvspan(a, b, color="green", alpha=0.08, lw=0)
+        for end in (lo, hi):
+            if end is not None:
+                for ax in (ax_re, ax_im):
+                    ax.axvline(end, color="green", lw=0.8, ls="--")
+                ax_re.annotate(f"{end:.4f} m/s", (end, 1.0), xycoords=("data", "axes fraction"),
+                               xytext=(3, -12), textcoords="offset points", fontsize=8, color="darkgreen")
+    for ax in (ax_re, ax_im):
+        ax.axhline(0, color="k", lw=0.6)
+        ax.grid(alpha=0.3)
+    ax_re.set_ylim(-_ylim(ev.real, 5.0), _ylim(ev.real, 5.0))
+    ax_im.set_ylim(-_ylim(ev.imag, 1.0), _ylim(ev.imag, 1.0))
+    ax_re.set_ylabel("real part [1/s]")
+    ax_im.set_ylabel("imaginary part [rad/s]")
+    ax_im.set_xlabel("forward speed v [m/s]")
+    ax_re.set_title(title or f"{res['params']}: {res['controller']} (shaded: stable)")
+    ax_re.legend(loc="lower left", fontsize=8, markerscale=4 if not single else 1)
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)

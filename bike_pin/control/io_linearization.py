@@ -43,8 +43,12 @@ DEFAULT_KD = 8.0
 #: The run stops (status ``input_singular``) when ``|det F_z|`` falls below
 #: this fraction of its upright value: the outputs can no longer be steered.
 SINGULAR_FRACTION = 1e-3
-#: ... or (status ``steer_runaway``) when ``|delta|`` exceeds this [rad].
-STEER_LIMIT = 1.4
+#: ... or (status ``steer_runaway``) when ``|delta|`` exceeds this [rad]
+#: (57 deg, about where a real head tube stops the fork).  The controllers
+#: are meant for near-straight running; below the critical speed their zero
+#: dynamics carry the steer away into a tight steady turn (|delta| ~ 1.05
+#: rad at 0.3 m/s for the seed bicycle) or to where F is singular.
+STEER_LIMIT = 1.0
 
 
 class IOLinearizingLaw:

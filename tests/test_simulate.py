@@ -1,0 +1,85 @@
+import os
+
+import numpy as np
+import pytest
+
+from bike_pin.kinematics import complete_configuration, reference_configuration
+from bike_pin.simulate import SimulationError, SimulationResult, atomic_write, simulate
+
+
+@pytest.fixture(scope="module")
+def free_run(models):
+    m = models["meijaard2007"]
+    v0 = np.array([0.5, -4.6 / 0.3, 0.0])
+    return simulate(m, reference_configuration(m), v0, 10.0, rtol=1e-9, atol=1e-10)
+
+
+def test_unforced_run_conserves_energy(free_run):
+    r = free_run
+    assert r.status == "finished" and r.success
+    E = r.energy
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) <= 1e-8
+    assert np.max(r.holonomic_residual) <= 1e-10
+    assert np.max(r.nonholonomic_residual) <= 1e-10
+    # self-stable at 4.6 m/s (between weave and capsize speeds): the roll kick decays
+    phi = r.coord("phi_r")
+    assert np.max(np.abs(phi[r.t > 8])) < 0.2 * np.max(np.abs(phi))
+
+
+def test_save_load_round_trip(free_run, tmp_path):
+    f = tmp_path / "run.npz"
+    free_run.save(f)
+    r = SimulationResult.load(f)
+    np.testing.assert_array_equal(r.q, free_run.q)
+    assert r.q_names == free_run.q_names and r.status == free_run.status
+    with np.load(f) as z:
+        assert {"t", "q", "v", "tau", "q_names", "v_names", "tau_names"} <= set(z.files)
+
+
+def test_fall_is_a_status_not_an_exception(models, tmp_path):
+    m = models["meijaard2007"]
+    v0 = np.array([0.2, -1.0 / 0.3, 0.0])  # 1 m/s: below the weave speed, unstable
+    r = simulate(m, reference_configuration(m), v0, 20.0, fall_angle=0.8)
+    assert r.status == "fell" and not r.success
+    assert 0 < r.t_event < 20
+    assert abs(abs(r.coord("phi_r")[-1]) - 0.8) < 1e-6
+    r.save(tmp_path / "fell.npz")
+    assert SimulationResult.load(tmp_path / "fell.npz").status == "fell"
+
+
+def test_interrupt_keeps_what_was_computed(models):
+    m = models["meijaard2007"]
+    v0 = np.array([0.5, -4.6 / 0.3, 0.0])
+
+    def progress(t, t_end):
+        if t > 1.0:
+            raise KeyboardInterrupt
+
+    r = simulate(m, reference_configuration(m), v0, 10.0, progress=progress)
+    assert r.status == "interrupted"
+    assert 1.0 <= r.t[-1] < 2.0 and r.q.shape[0] == r.t.shape[0]
+
+
+def test_atomic_write_leaves_no_truncated_file(tmp_path):
+    f = tmp_path / "out.bin"
+    f.write_bytes(b"old")
+
+    def writer(fh):
+        fh.write(b"partial")
+        raise RuntimeError("crash while writing")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(f, writer)
+    assert f.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.bin"]
+
+
+def test_bad_input(models):
+    m = models["seed"]
+    q0 = reference_configuration(m)
+    with pytest.raises(SimulationError, match="unknown integrator 'Euler'"):
+        simulate(m, q0, np.zeros(4), 1.0, method="Euler")
+    with pytest.raises(SimulationError, match="shape"):
+        simulate(m, q0, np.zeros(3), 1.0)
+    with pytest.raises(SimulationError, match="finite"):
+        simulate(m, q0 * np.nan, np.zeros(4), 1.0)
