@@ -24,7 +24,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/run.py
 
 reproduce: $(STAMP)
-	$(VENV)/bin/bike-pin reproduce --out docs
+	$(VENV)/bin/bike-pin reproduce --out docs --readme README.md
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

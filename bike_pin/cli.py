@@ -111,9 +111,9 @@ def cmd_stability(args) -> int:
         if not res["stable_intervals"]:
             print("no stable interval in this range")
         for lo, hi in res["stable_intervals"]:
-            lo_s = "below range" if lo is None else f"{lo:.10f}"
-            hi_s = "above range" if hi is None else f"{hi:.10f}"
-            print(f"stable for {lo_s} < v < {hi_s} m/s")
+            lo_s = f"from the start of the range ({speeds[0]:g} m/s)" if lo is None else f"from {lo:.10f} m/s"
+            hi_s = f"to the end of the range ({speeds[-1]:g} m/s)" if hi is None else f"to {hi:.10f} m/s"
+            print(f"stable {lo_s} {hi_s}")
         if args.plot:
             print(f"plot written to {args.plot}")
     return 0
@@ -229,12 +229,15 @@ def cmd_sensitivity(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    return reproduce(args.out, quiet=args.quiet)
+    return reproduce(args.out, quiet=args.quiet, readme=args.readme)
 
 
 # ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="bike-pin", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        prog="bike-pin",
+        description="bike_pin: a bicycle with a leaning rider, propelled by steering alone "
+                    "(after 'Biking Without Pedaling').")
     sub = p.add_subparsers(dest="command", required=True)
 
     def params_arg(sp, default="seed"):
@@ -280,7 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--html", help="write a self-contained HTML file instead of serving")
     sp.add_argument("--speed", type=_finite_float, default=1.0, help="playback speed factor")
     sp.add_argument("--fps", type=_finite_float, default=None, help="animation frame rate")
-    sp.add_argument("--wait", action="store_true", help="keep serving until Ctrl-C")
+    sp.add_argument("--wait", action="store_true",
+                    help="wait for a browser without limit, then keep serving until Ctrl-C")
+    sp.add_argument("--timeout", type=_finite_float, default=60.0,
+                    help="without --wait: stop if no browser connects within this time [s] (default: %(default)s)")
     sp.add_argument("--open", action="store_true", help="open the URL in a web browser")
     sp.set_defaults(func=cmd_view)
 
@@ -297,6 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")
+    sp.add_argument("--readme", help="also refresh the validation table of this README")
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_reproduce)
     return p

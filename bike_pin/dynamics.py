@@ -17,17 +17,16 @@ acceleration) and ``g`` (generalized gravity).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pinocchio as pin
 
 from .kinematics import update_kinematics
 from .model import BicycleData, BicycleModel, ModelError
-from .nullspace import _drift_from_data, constraint_matrix, null_space
+from scipy.linalg.lapack import dgesv, dposv
+
+from .nullspace import SINGULAR_RATIO, SingularConstraintError, _drift_from_data, _fill_A_pin, constraint_matrix, null_space
 
 
-@dataclass
 class ReducedTerms:
     """One evaluation of the reduced dynamics at ``(q, v)``.
 
@@ -36,46 +35,87 @@ class ReducedTerms:
     q : ndarray, shape (nq,)
     v : ndarray, shape (n_speeds,)
         Independent speeds ``(phi_r_dot, psi_r_dot, delta_dot[, rho_dot])``.
-    A : ndarray, shape (9, nq)
-    Gamma : ndarray, shape (nq, n_speeds)
     qdot : ndarray, shape (nq,)
-        ``Gamma v``.
-    c : ndarray, shape (nq,)
-        Acceleration at ``v_dot = 0`` required by the constraints.
-    M : ndarray, shape (nq, nq)
-        Full mass matrix [kg, kg m, kg m^2].
-    h : ndarray, shape (nq,)
-        Bias ``C q_dot + g`` of the unconstrained trees.
+        ``Gamma v`` (seed order).
     M_tilde : ndarray, shape (n_speeds, n_speeds)
-    C_tilde : ndarray, shape (n_speeds,)
-        ``Gamma^T (C q_dot + M c)``, quadratic in ``v``.
-    N_tilde : ndarray, shape (n_speeds,)
-        ``Gamma^T g(q)``, gravity.
+        ``Gamma^T M Gamma``.
+    bias_tilde : ndarray, shape (n_speeds,)
+        ``C~ + N~ = Gamma^T (h + M c)``.
     B_tilde : ndarray, shape (n_speeds, n_tau)
         ``Gamma^T S^T``.
+    A, Gamma, c, M, h, drift : ndarray
+        Seed-ordered ``A (9, nq)``, ``Gamma (nq, n)``, the constrained
+        acceleration at ``v_dot = 0`` ``c (nq,)``, the tree mass matrix
+        ``M (nq, nq)``, bias ``h = C q_dot + g (nq,)`` and ``A_dot q_dot (9,)``
+        (computed on first access from the Pinocchio-ordered arrays).
+    C_tilde, N_tilde : ndarray, shape (n_speeds,)
+        Velocity (quadratic) and gravity parts of ``bias_tilde``; ``N~``
+        costs one extra Pinocchio call on first access.
     """
 
-    q: np.ndarray
-    v: np.ndarray
-    A: np.ndarray
-    Gamma: np.ndarray
-    qdot: np.ndarray
-    c: np.ndarray
-    M: np.ndarray
-    h: np.ndarray
-    M_tilde: np.ndarray
-    C_tilde: np.ndarray
-    N_tilde: np.ndarray
-    B_tilde: np.ndarray
-    drift: np.ndarray
+    __slots__ = ("model", "q", "v", "qdot", "M_tilde", "bias_tilde", "B_tilde", "_A_pin", "_G_pin",
+                 "_c_pin", "_M_pin", "_h_pin", "_drift", "_qp", "_N_tilde")
+
+    def __init__(self, model, q, v, qp, vp, A_pin, G_pin, c_pin, M_pin, h_pin, drift, M_tilde, bias_tilde,
+                 B_tilde):
+        self.model = model
+        self.q, self.v, self._qp = q, v, qp
+        self._A_pin, self._G_pin, self._c_pin = A_pin.copy(), G_pin, c_pin
+        self._M_pin, self._h_pin, self._drift = M_pin, h_pin, drift
+        self.M_tilde, self.bias_tilde, self.B_tilde = M_tilde, bias_tilde, B_tilde
+        self.qdot = vp[model.pin_pos]
+        self._N_tilde = None
+
+    # seed-ordered views, computed on demand (not needed by the integrator)
+    @property
+    def A(self) -> np.ndarray:
+        return self._A_pin[:, self.model.pin_pos]
+
+    @property
+    def Gamma(self) -> np.ndarray:
+        return self._G_pin[self.model.pin_pos]
+
+    @property
+    def c(self) -> np.ndarray:
+        return self._c_pin[self.model.pin_pos]
+
+    @property
+    def M(self) -> np.ndarray:
+        pos = self.model.pin_pos
+        return self._M_pin[np.ix_(pos, pos)]
+
+    @property
+    def h(self) -> np.ndarray:
+        return self._h_pin[self.model.pin_pos]
+
+    @property
+    def drift(self) -> np.ndarray:
+        return self._drift
+
+    @property
+    def N_tilde(self) -> np.ndarray:
+        if self._N_tilde is None:
+            pm = self.model.pin_model
+            g = pin.computeGeneralizedGravity(pm, pm.createData(), self._qp)
+            self._N_tilde = self._G_pin.T @ g
+        return self._N_tilde
+
+    @property
+    def C_tilde(self) -> np.ndarray:
+        return self.bias_tilde - self.N_tilde
 
     def accelerations(self, tau: np.ndarray) -> np.ndarray:
         """``v_dot`` for inputs ``tau``, shape (n_speeds,)."""
-        return np.linalg.solve(self.M_tilde, self.B_tilde @ tau - self.C_tilde - self.N_tilde)
+        _, x, info = dposv(self.M_tilde, self.B_tilde @ tau - self.bias_tilde)
+        if info != 0:
+            raise ModelError(f"reduced mass matrix is not positive definite (LAPACK info {info})")
+        return x
 
     def affine(self):
         """``(E, F)`` with ``v_dot = E + F tau`` (Eq. 11, 15), shapes (n_speeds,), (n_speeds, n_tau)."""
-        rhs = np.column_stack([-(self.C_tilde + self.N_tilde), self.B_tilde])
+        rhs = np.empty((self.M_tilde.shape[0], 1 + self.B_tilde.shape[1]))
+        rhs[:, 0] = -self.bias_tilde
+        rhs[:, 1:] = self.B_tilde
         sol = np.linalg.solve(self.M_tilde, rhs)
         return sol[:, 0], sol[:, 1:]
 
@@ -95,7 +135,10 @@ def _check_state(model: BicycleModel, q, v, tau=None):
 
 
 def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.ndarray) -> ReducedTerms:
-    """Evaluate ``M~, C~, N~, B~`` of Eq. 9 at an admissible ``q`` and speeds ``v``.
+    """Evaluate ``M~, C~ + N~, B~`` of Eq. 9 at an admissible ``q`` and speeds ``v``.
+
+    Works in Pinocchio's joint order throughout (one permutation in, one
+    out) and factorizes ``A_k`` once for ``Gamma`` and the drift correction.
 
     Parameters
     ----------
@@ -108,36 +151,53 @@ def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.n
     -------
     ReducedTerms
         Also stored in ``data.terms`` for reuse by controllers.
+
+    Raises
+    ------
+    SingularConstraintError
+        If ``A_k(q)`` is singular.
     """
     q, v, _ = _check_state(model, q, v)
     pm, pd = model.pin_model, data.pin_data
-    qp = model.to_pin(q)
-    # kinematics at (q, 0, 0) for the Jacobians, then A and Gamma
+    n = len(model.v_names)
+    qp = q[model.seed_of_pin]
+    # 1. kinematics at q: Jacobians -> A, then Gamma = [I; -A_k^{-1} A_d]
     pin.computeJointJacobians(pm, pd, qp)
     pin.updateFramePlacements(pm, pd)
-    A = constraint_matrix(model, data)
-    G = null_space(model, A)
-    qdot = G @ v
-    vp = qdot[model.seed_of_pin]
-    # second-order kinematics with zero acceleration -> exact drift
+    A = _fill_A_pin(model, data, qp)
+    Ak = A[:, model.k_pin]
+    rhs = data.rhs_k
+    rhs[:, :n] = A[:, model.d_pin]
+    lu, _, X, info = dgesv(Ak, rhs)
+    if info != 0:
+        raise SingularConstraintError(
+            f"A_k is exactly singular: the speeds {model.v_names} do not parametrize the admissible "
+            "motions at this configuration")
+    du = np.abs(lu.diagonal())
+    if not du.min() > SINGULAR_RATIO * du.max():
+        raise SingularConstraintError(
+            f"A_k is singular (pivot ratio {du.min() / du.max():.3e} < {SINGULAR_RATIO:.0e}): the speeds "
+            f"{model.v_names} do not parametrize the admissible motions at this configuration"
+        )
+    G = data.G_pin.copy()
+    G[model.k_pin] = -X[:, :n]
+    Ak_inv = X[:, n:]
+    vp = G @ v
+    # 2. second-order kinematics with zero joint acceleration -> exact drift
     pin.forwardKinematics(pm, pd, qp, vp, data.zero_v)
-    pin.updateFramePlacements(pm, pd)
-    dr = _drift_from_data(model, data)
+    dr = _drift_from_data(model, data, qp, vp)
     c = np.zeros(model.nq)
-    c[model.idx_k] = -np.linalg.solve(A[:, model.idx_k], dr)
-    pos = model.pin_pos
-    Mp = pin.crba(pm, pd, qp)
-    Mp = np.triu(Mp) + np.triu(Mp, 1).T
-    M = Mp[np.ix_(pos, pos)]
-    h = pin.nonLinearEffects(pm, pd, qp, vp)[pos]
-    g = pin.computeGeneralizedGravity(pm, pd, qp)[pos]
+    c[model.k_pin] = -Ak_inv @ dr
+    # 3. tree dynamics: M (CRBA) and h = C q_dot + g (RNEA at zero acceleration)
+    M = pin.crba(pm, pd, qp)
+    if not model.crba_symmetric:
+        M = np.triu(M) + np.triu(M, 1).T
+    h = pin.nonLinearEffects(pm, pd, qp, vp)
     GT = G.T
-    Mt = GT @ M @ G
-    Ct = GT @ (h - g + M @ c)
-    Nt = GT @ g
-    Bt = G[model.idx_tau].T
-    terms = ReducedTerms(q=q, v=v, A=A, Gamma=G, qdot=qdot, c=c, M=M, h=h, M_tilde=Mt,
-                         C_tilde=Ct, N_tilde=Nt, B_tilde=Bt, drift=dr)
+    Mt = GT @ (M @ G)
+    bias = GT @ (h + M @ c)
+    Bt = G[model.tau_pin].T
+    terms = ReducedTerms(model, q, v, qp, vp, A, G, c, M, h, dr, Mt, bias, Bt)
     data.terms = terms
     return terms
 
@@ -160,7 +220,9 @@ def forward_dynamics(model: BicycleModel, data: BicycleData, q: np.ndarray, v: n
     ndarray, shape (n_speeds,)
         [rad/s^2].
     """
-    _, _, tau = _check_state(model, q, v, tau)
+    tau = np.asarray(tau, dtype=float)
+    if tau.shape != (len(model.tau_names),):
+        raise ModelError(f"tau must have shape ({model.n_tau},) = {model.tau_names}, got {tau.shape}")
     return reduced_terms(model, data, q, v).accelerations(tau)
 
 

@@ -55,6 +55,14 @@ class BicycleModel:
         ``q_pin[pin_pos] = q`` and ``M = M_pin[pin_pos][:, pin_pos]``.
     seed_of_pin : ndarray of int, shape (nq,)
         The inverse map: ``q_pin = q[seed_of_pin]``.
+    d_pin, k_pin, tau_pin : ndarray of int
+        ``idx_d``, ``idx_k``, ``idx_tau`` in Pinocchio's order (the fast
+        path of the dynamics works in that order).
+    crba_symmetric : bool
+        Whether this Pinocchio's ``crba`` fills both triangles of ``M``.
+    roll_cols : tuple
+        Pinocchio indices ``(x, y, theta, psi)`` of the rear and the front
+        wheel, for the closed-form rolling constraints.
     """
 
     params: BicycleParams
@@ -70,6 +78,11 @@ class BicycleModel:
     frame_ids: Dict[str, int]
     pin_pos: np.ndarray
     seed_of_pin: np.ndarray
+    d_pin: np.ndarray
+    k_pin: np.ndarray
+    tau_pin: np.ndarray
+    crba_symmetric: bool
+    roll_cols: tuple
 
     @property
     def nq(self) -> int:
@@ -108,6 +121,14 @@ class BicycleData:
     def __init__(self, model: BicycleModel) -> None:
         self.pin_data = model.pin_model.createData()
         self.zero_v = np.zeros(model.nq)
+        #: Gamma in Pinocchio's order; the identity rows of the independent
+        #: speeds are set once, the dependent rows on every evaluation.
+        self.G_pin = np.zeros((model.nq, model.n_speeds))
+        self.G_pin[model.d_pin, np.arange(model.n_speeds)] = 1.0
+        self.A_pin = np.zeros((9, model.nq))
+        #: right-hand side [A_d | I] of the A_k solve (identity part fixed)
+        self.rhs_k = np.zeros((9, model.n_speeds + 9))
+        self.rhs_k[:, model.n_speeds:] = np.eye(9)
         #: the last evaluated reduced-dynamics terms (see dynamics.reduced_terms)
         self.terms = None
 
@@ -174,7 +195,20 @@ def build_model(params) -> BicycleModel:
         frame_ids=frames,
         pin_pos=pin_pos,
         seed_of_pin=seed_of_pin,
+        d_pin=pin_pos[idx_d],
+        k_pin=pin_pos[idx_k],
+        tau_pin=pin_pos[idx_tau],
+        crba_symmetric=_crba_fills_both_triangles(pm),
+        roll_cols=tuple(tuple(int(pin_pos[idx[n + s]]) for n in ("x_", "y_", "theta_", "psi_"))
+                        for s in ("r", "f")),
     )
+
+
+def _crba_fills_both_triangles(pm: pin.Model) -> bool:
+    # Pinocchio 2 filled only the upper triangle of data.M; 3+ returns it whole.
+    pd = pm.createData()
+    M = pin.crba(pm, pd, np.linspace(0.1, 0.9, pm.nq))
+    return bool(np.allclose(M, M.T) and np.any(np.tril(M, -1) != 0))
 
 
 def create_data(model: BicycleModel) -> BicycleData:

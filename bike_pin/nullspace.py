@@ -22,14 +22,18 @@ differences), see :func:`drift`.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import LWA, _cross, _skew, frame_jacobian, placement
+from .kinematics import LWA, _cross
 from .model import BicycleData, BicycleModel, ModelError
 
 #: A_k is called singular when |det A_k| / prod(row norms) (Hadamard's
-#: ratio, 1 for orthogonal rows, 0 for dependent ones) falls below this.
+#: ratio, 1 for orthogonal rows, 0 for dependent ones) falls below this;
+#: the fast path of the dynamics uses the same bound on the ratio of the
+#: smallest to the largest pivot of its LU factors.
 SINGULAR_RATIO = 1e-12
 
 
@@ -37,11 +41,45 @@ class SingularConstraintError(ModelError):
     """A_k(q) is singular: the chosen independent speeds do not parametrize the motion here."""
 
 
-def _contact_lever(model: BicycleModel, data: BicycleData, wheel: str, roll: str, radius: float):
-    """Vector from the wheel centre to the geometric contact point, world [m]."""
-    oW = placement(model, data, wheel)
-    up = placement(model, data, roll).rotation[:, 2]  # in the wheel plane, perpendicular to the axle
-    return -radius * up, oW
+def _fill_A_pin(model: BicycleModel, data: BicycleData, qp: np.ndarray = None) -> np.ndarray:
+    """Rows of ``A`` in Pinocchio's column order into ``data.A_pin`` (after joint Jacobians and frame placements).
+
+    With ``qp`` (the configuration in Pinocchio's order) the rolling rows 5-8
+    take the closed form of the seed's coordinates, ``x_dot + R psi_dot
+    cos(theta)`` etc. -- the fast path of the dynamics; without it they are
+    built from the wheel Jacobians and the geometric contact point (any tree).
+    A test checks that both agree.
+    """
+    pm, pd = model.pin_model, data.pin_data
+    f = model.frame_ids
+    p = model.params
+    A = data.A_pin
+    JR = pin.getFrameJacobian(pm, pd, f["front_axle_R"], LWA)
+    JF = pin.getFrameJacobian(pm, pd, f["front_roll"], LWA)  # non-spinning: psi_f drops out
+    JH = pin.getFrameJacobian(pm, pd, f["front_hub"], LWA)
+    RR = pd.oMf[f["front_axle_R"]].rotation
+    A[0:3] = JR[:3] - JH[:3]
+    A[3:5] = RR[:, ::2].T @ (JR[3:] - JF[3:])
+    if qp is not None:
+        A[5:] = 0.0
+        for k, (ix, iy, ith, ipsi), radius in ((5, model.roll_cols[0], p.rear_wheel.radius),
+                                               (7, model.roll_cols[1], p.front_wheel.radius)):
+            th = qp[ith]
+            A[k, ix] = 1.0
+            A[k, ipsi] = radius * math.cos(th)
+            A[k + 1, iy] = 1.0
+            A[k + 1, ipsi] = radius * math.sin(th)
+        return A
+    k = 5
+    for wheel, roll, radius in (("rear_wheel", "rear_roll", p.rear_wheel.radius),
+                                ("front_wheel", "front_roll", p.front_wheel.radius)):
+        J = pin.getFrameJacobian(pm, pd, f[wheel], LWA)
+        r = -radius * pd.oMf[f[roll]].rotation[:, 2]  # centre -> contact, in the wheel plane
+        # horizontal components of v_centre + omega x r
+        A[k] = J[0] + r[2] * J[4] - r[1] * J[5]
+        A[k + 1] = J[1] + r[0] * J[5] - r[2] * J[3]
+        k += 2
+    return A
 
 
 def constraint_matrix(model: BicycleModel, data: BicycleData, q: np.ndarray = None) -> np.ndarray:
@@ -57,19 +95,7 @@ def constraint_matrix(model: BicycleModel, data: BicycleData, q: np.ndarray = No
         pm, pd = model.pin_model, data.pin_data
         pin.computeJointJacobians(pm, pd, model.to_pin(np.asarray(q, float)))
         pin.updateFramePlacements(pm, pd)
-    p = model.params
-    JR = frame_jacobian(model, data, "front_axle_R")
-    JF = frame_jacobian(model, data, "front_roll")  # non-spinning: psi_f drops out
-    JF_hub = frame_jacobian(model, data, "front_hub")
-    RR = placement(model, data, "front_axle_R").rotation
-    rows = [JR[:3] - JF_hub[:3], (RR.T @ (JR[3:] - JF[3:]))[[0, 2]]]
-    for wheel, roll, radius in (("rear_wheel", "rear_roll", p.rear_wheel.radius),
-                                ("front_wheel", "front_roll", p.front_wheel.radius)):
-        J = frame_jacobian(model, data, wheel)
-        r, _ = _contact_lever(model, data, wheel, roll, radius)
-        Jc = J[:3] - _skew(r) @ J[3:]
-        rows.append(Jc[:2])
-    return np.vstack(rows)
+    return _fill_A_pin(model, data)[:, model.pin_pos].copy()
 
 
 def null_space(model: BicycleModel, A: np.ndarray) -> np.ndarray:
@@ -124,31 +150,44 @@ def drift(model: BicycleModel, data: BicycleData, q: np.ndarray, qdot: np.ndarra
     return _drift_from_data(model, data)
 
 
-def _frame_motion(model, data, frame):
-    fid = model.frame_ids[frame]
+def _drift_from_data(model: BicycleModel, data: BicycleData, qp: np.ndarray = None,
+                     vp: np.ndarray = None) -> np.ndarray:
+    """Drift from the kinematics of ``(q, q_dot, 0)`` in ``data`` (frame placements of ``q`` current).
+
+    With ``qp, vp`` (Pinocchio's order) the rolling rows take the closed form
+    ``d/dt (R psi_dot cos theta) = -R psi_dot theta_dot sin theta`` etc.
+    """
     pm, pd = model.pin_model, data.pin_data
-    v = pin.getFrameVelocity(pm, pd, fid, LWA)
-    a = pin.getFrameClassicalAcceleration(pm, pd, fid, LWA)
-    return v.angular, a.linear, a.angular
-
-
-def _drift_from_data(model: BicycleModel, data: BicycleData) -> np.ndarray:
+    f = model.frame_ids
     p = model.params
-    wR, aR, alR = _frame_motion(model, data, "front_axle_R")
-    wF, _, alF = _frame_motion(model, data, "front_roll")
-    _, aH, _ = _frame_motion(model, data, "front_hub")
-    RR = placement(model, data, "front_axle_R").rotation
+    vel = pin.getFrameVelocity
+    acc = pin.getFrameClassicalAcceleration
+    aR = acc(pm, pd, f["front_axle_R"], LWA)
+    aF = acc(pm, pd, f["front_roll"], LWA)
+    wR = vel(pm, pd, f["front_axle_R"], LWA).angular
+    wF = vel(pm, pd, f["front_roll"], LWA).angular
+    aH = acc(pm, pd, f["front_hub"], LWA).linear
+    RR = pd.oMf[f["front_axle_R"]].rotation
     out = np.empty(9)
-    out[0:3] = aR - aH
-    out[3:5] = (RR.T @ ((alR - alF) - _cross(wR, wR - wF)))[[0, 2]]
+    out[0:3] = aR.linear - aH
+    out[3:5] = RR[:, ::2].T @ ((aR.angular - aF.angular) - _cross(wR, wR - wF))
+    if qp is not None:
+        for k, (_, _, ith, ipsi), radius in ((5, model.roll_cols[0], p.rear_wheel.radius),
+                                             (7, model.roll_cols[1], p.front_wheel.radius)):
+            th, w = qp[ith], radius * vp[ipsi] * vp[ith]
+            out[k] = -w * math.sin(th)
+            out[k + 1] = w * math.cos(th)
+        return out
     k = 5
-    for wheel, roll, radius in (("rear_wheel", "rear_roll", p.rear_wheel.radius),
-                                ("front_wheel", "front_roll", p.front_wheel.radius)):
-        w, a, al = _frame_motion(model, data, wheel)
-        w_roll, _, _ = _frame_motion(model, data, roll)
-        r, _ = _contact_lever(model, data, wheel, roll, radius)
-        acc = a + _cross(al, r) + _cross(w, _cross(w_roll, r))
-        out[k:k + 2] = acc[:2]
+    for wheel, roll, radius, w_roll in (("rear_wheel", "rear_roll", p.rear_wheel.radius, None),
+                                        ("front_wheel", "front_roll", p.front_wheel.radius, wF)):
+        a = acc(pm, pd, f[wheel], LWA)
+        w = vel(pm, pd, f[wheel], LWA).angular
+        if w_roll is None:
+            w_roll = vel(pm, pd, f[roll], LWA).angular
+        r = -radius * pd.oMf[f[roll]].rotation[:, 2]
+        tot = a.linear + _cross(a.angular, r) + _cross(w, _cross(w_roll, r))
+        out[k:k + 2] = tot[:2]
         k += 2
     return out
 

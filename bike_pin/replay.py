@@ -362,14 +362,18 @@ class _Scene:
         T = np.eye(4)
         T[:3, 3] = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), -0.012]  # top face at z = -2 mm
         cmds.append(_set_transform("/ground/plane", T))
-        seg = []
+        # grid lines every metre as flat strips (WebGL lines are 1 px and flicker on the plane)
+        verts, faces = [], []
+        hw = 0.008
         for x in np.arange(lo[0], hi[0] + 0.5):
-            seg += [[x, lo[1], 0.003], [x, hi[1], 0.003]]
+            verts += [[x - hw, lo[1], 0.0], [x + hw, lo[1], 0.0], [x + hw, hi[1], 0.0], [x - hw, hi[1], 0.0]]
         for y in np.arange(lo[1], hi[1] + 0.5):
-            seg += [[lo[0], y, 0.003], [hi[0], y, 0.003]]
-        cmds.append(_set_object("/ground/grid", mg.LineSegments(
-            mg.PointsGeometry(np.array(seg, dtype=np.float32).T),
-            mg.LineBasicMaterial(color=_hex(GRID_COLOR)))))
+            verts += [[lo[0], y - hw, 0.0], [hi[0], y - hw, 0.0], [hi[0], y + hw, 0.0], [lo[0], y + hw, 0.0]]
+        for i in range(0, len(verts), 4):
+            faces += [[i, i + 1, i + 2], [i, i + 2, i + 3]]
+        cmds.append(_set_object("/ground/grid", mg.Mesh(
+            mg.TriangularMeshGeometry(np.array(verts), np.array(faces, dtype=np.int64)),
+            mg.MeshBasicMaterial(color=_hex(GRID_COLOR), side=2))))
         # rear-contact trace, in chunks revealed as time goes by
         self.trace_chunks = self._trace_chunks()
         trace_mat = mg.MeshBasicMaterial(color=_hex(TRACE_COLOR))
@@ -605,22 +609,32 @@ class MeshcatServer:
 
     def __init__(self, startup_timeout: float = 30.0):
         _require_meshcat()
-        import selectors
+        import queue
+        import threading
 
+        # the server's log goes to a temporary file: a pipe nobody reads would fill and block it
+        self._log = tempfile.TemporaryFile()
         self.proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER_CODE], stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, start_new_session=True)
+                                     stderr=self._log, stdin=subprocess.DEVNULL, start_new_session=True)
         self.zmq_url = self.web_url = None
-        sel = selectors.DefaultSelector()
-        sel.register(self.proc.stdout, selectors.EVENT_READ)
+        lines: "queue.Queue[Optional[str]]" = queue.Queue()
+
+        def pump(stream):  # the server's stdout, line by line; None at its end
+            for raw in iter(stream.readline, b""):
+                lines.put(raw.decode(errors="replace").strip())
+            lines.put(None)
+
+        threading.Thread(target=pump, args=(self.proc.stdout,), daemon=True).start()
         deadline = time.monotonic() + startup_timeout
         try:
             while self.web_url is None:
-                left = deadline - time.monotonic()
-                if left <= 0 or not sel.select(left):
-                    raise OSError(f"the meshcat server did not start within {startup_timeout} s")
-                line = self.proc.stdout.readline().decode(errors="replace").strip()
-                if not line and self.proc.poll() is not None:
-                    err = self.proc.stderr.read().decode(errors="replace").strip().splitlines()[-1:]
+                try:
+                    line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+                except queue.Empty:
+                    raise OSError(f"the meshcat server did not start within {startup_timeout} s") from None
+                if line is None:
+                    self.proc.wait(5.0)
+                    err = self.log().strip().splitlines()[-1:]
                     raise OSError(f"the meshcat server exited with code {self.proc.returncode}: {' '.join(err)}")
                 if line.startswith("zmq_url="):
                     self.zmq_url = line[len("zmq_url="):]
@@ -629,8 +643,6 @@ class MeshcatServer:
         except BaseException:
             self.stop()
             raise
-        finally:
-            sel.close()
 
     def stop(self) -> None:
         """Terminate the server process and wait for it."""
@@ -641,9 +653,12 @@ class MeshcatServer:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(5.0)
-        for s in (self.proc.stdout, self.proc.stderr):
-            if s is not None:
-                s.close()
+        self._log.close()
+
+    def log(self) -> str:
+        """What the server wrote to stderr so far."""
+        self._log.seek(0)
+        return self._log.read().decode(errors="replace")
 
     def __enter__(self):
         return self

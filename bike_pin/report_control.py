@@ -8,7 +8,6 @@ printed values below (named ``SEED_*``), kept to compare against.
 """
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Dict
 
@@ -158,7 +157,6 @@ def section3_markdown(out_dir, params="seed") -> str:
     """
     from .plots import plot_eigenvalues
 
-    t0 = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     model = build_model(params)
@@ -312,5 +310,4 @@ def section3_markdown(out_dir, params="seed") -> str:
         "them by a comparable amount), so the printed, rounded gain cannot reproduce the design. The seed's gain "
         f"is {'still' if np.max(pp['poles_seed_K'].real) < 0 else 'not'} stabilizing at v = 0 on this model. With the gain fixed, the closed loop is stable for "
         f"{_fmt_interval(res['pole-placement']['stable_intervals'])} m/s (0-10 m/s grid).\n")
-    md.append(f"_Section computed in {time.perf_counter() - t0:.1f} s._\n")
     return "\n".join(md)

@@ -36,6 +36,7 @@ MEIJAARD_WEAVE, MEIJAARD_CAPSIZE = 4.292382, 6.024262
 NAMES = ("phi_r", "psi_r", "delta", "rho")
 
 
+
 def _fmt(x, nd=6) -> str:
     if x is None:
         return "—"
@@ -117,7 +118,7 @@ def _cause(key, i, j, pv, cv, extra) -> Tuple[str, str]:
     return "differs", "unexplained"
 
 
-def section_linear_model() -> Tuple[str, dict]:
+def section_linear_model(facts: dict) -> Tuple[str, dict]:
     from .linear import linearize
     from .model import build_model
 
@@ -146,6 +147,7 @@ def section_linear_model() -> Tuple[str, dict]:
                 n_diff += verdict == "differs"
                 rel = abs(cv - pv) / abs(pv) if pv else float("inf")
                 rows.append(f"| {key}[{NAMES[i]}, {NAMES[j]}] | {pv} | {cv:.6f} | {rel:.2e} | {verdict}: {cause} |")
+    facts.update(eq10_agree=n_agree, eq10_differ=n_diff)
     text = "\n".join([
         "## Linear model (Eq. 10)",
         "",
@@ -184,7 +186,7 @@ def section_linear_model() -> Tuple[str, dict]:
     return text, {"dS": dS}
 
 
-def section_meijaard() -> str:
+def section_meijaard(facts: dict) -> str:
     from .analysis import stability_analysis
     from .linear import linearize
     from .model import build_model
@@ -222,6 +224,7 @@ def section_meijaard() -> str:
             X = flip @ getattr(L, key)[np.ix_(i, i)] @ flip / (9.81 if key == "K0" else 1.0)
             R = np.asarray(R, float)
             errs.append(np.max(np.abs(X - R)) / np.max(np.abs(R)))
+        facts["closed_form_rel"] = max(errs)
         closed = (f"Against the closed form of the `bicycleparameters` package (Meijaard's formulas evaluated "
                   f"in double precision) the largest relative difference over all four matrices is "
                   f"{max(errs):.1e}.")
@@ -229,6 +232,7 @@ def section_meijaard() -> str:
         closed = "(`bicycleparameters` is not installed: the closed-form comparison was skipped.)"
     res = stability_analysis("meijaard2007", np.arange(0, 10.0001, 0.01))
     (lo, hi), = res["stable_intervals"]
+    facts.update(weave=lo, capsize=hi, published_worst_rel=worst)
     return "\n".join([
         "## Validation against Meijaard et al. 2007",
         "",
@@ -260,7 +264,7 @@ def section_section3(out_dir: Path) -> str:
     return section3_markdown(out_dir)
 
 
-def section_section4(out_dir: Path, progress) -> str:
+def section_section4(out_dir: Path, progress, facts: dict) -> str:
     from .kinematics import complete_configuration
     from .model import build_model
     from .plots import plot_run
@@ -288,6 +292,7 @@ def section_section4(out_dir: Path, progress) -> str:
         vc = math.sqrt(-L.K0[0, 2] / L.K2[0, 2])
     rows = sensitivity_table("seed")
     progress("sensitivity table")
+    facts.update(vc=vc, speed_at_switch=s["speed_at_switch"], final_speed=s["final_speed"])
     last = res.t >= res.t[-1] - 2.0
     return "\n".join([
         "## Section 4: propulsion from rest",
@@ -321,7 +326,7 @@ def section_section4(out_dir: Path, progress) -> str:
         "![Fig. 7](fig7_propulsion.png)",
         "",
         "**Sensitivity** (one setting at a time around the default; K_d = 2 sqrt(K_p); \"accepted\" = finished, "
-        f"above {vc:.4f} m/s at the switch, upright over the last 2 s). Regenerate with "
+        f"above {vc:.4f} m/s at the switch, upright and at constant speed over the last 2 s). Regenerate with "
         "`bike-pin reproduce`:",
         "",
         markdown_table(rows, critical_speed=vc),
@@ -392,11 +397,103 @@ def section_section5(out_dir: Path, progress) -> str:
 
 def fast_sections() -> List[str]:
     """The sections a test regenerates (seconds, no long simulations)."""
-    return [section_front_frame_sign(), section_linear_model()[0], section_meijaard()]
+    facts: dict = {}
+    return [section_front_frame_sign(), section_linear_model(facts)[0], section_meijaard(facts)]
 
 
-def reproduce(out_dir="docs", quiet: bool = False) -> int:
-    """Write the figures and ``reproduction.md`` into ``out_dir``."""
+def section_cross_checks(facts: dict) -> str:
+    """Independent routes at seeded random states: KKT, sympy reference, energy."""
+    from .dynamics import forward_dynamics, kkt_forward_dynamics
+    from .kinematics import complete_configuration, reference_configuration
+    from .model import build_model
+    from .simulate import simulate
+
+    rng = np.random.default_rng(2026)
+    rows = []
+    for preset in ("seed", "meijaard2007"):
+        m = build_model(preset)
+        d = m.create_data()
+        try:
+            from .reference import ReferenceModel
+
+            ref = ReferenceModel(m.params)
+        except ImportError:
+            ref = None
+        kkt = sref = 0.0
+        for _ in range(100):
+            kw = dict(phi_r=rng.uniform(-0.5, 0.5), delta=rng.uniform(-0.8, 0.8), theta_r=rng.uniform(-3, 3))
+            if m.has_rider:
+                kw["rho"] = rng.uniform(-0.5, 0.5)
+            q = complete_configuration(m, d, **kw)
+            v = rng.normal(size=m.n_speeds) * np.array([1.0, 10.0, 1.0, 1.0][: m.n_speeds])
+            tau = rng.normal(size=m.n_tau) * 5
+            a = forward_dynamics(m, d, q, v, tau)
+            scale = max(1.0, float(np.max(np.abs(a))))
+            kkt = max(kkt, float(np.max(np.abs(a - kkt_forward_dynamics(m, d, q, v, tau)[0][m.idx_d]))) / scale)
+            if ref is not None:
+                sref = max(sref, float(np.max(np.abs(a - ref.accelerations(q, v, tau)))) / scale)
+        rows.append((preset, kkt, sref if ref is not None else None))
+    m = build_model("meijaard2007")
+    r = simulate(m, reference_configuration(m), np.array([0.5, -4.6 / 0.3, 0.0]), 10.0, rtol=1e-9, atol=1e-10)
+    E = r.energy
+    facts.update(cross=rows, energy_drift=float(np.max(np.abs(E - E[0])) / abs(E[0])),
+                 hol=float(np.max(r.holonomic_residual)), nh=float(np.max(r.nonholonomic_residual)))
+    lines = ["## Independent cross-checks", "",
+             "At 100 seeded random admissible states per preset (roll in +-0.5, steer in +-0.8, lean in +-0.5 "
+             "rad; random speeds and torques), largest relative difference of the independent-speed "
+             "accelerations from the null-space projection:", "",
+             "| preset | KKT solve (Pinocchio forwardDynamics with A and the drift) | sympy reference (Kane) |",
+             "|---|---|---|"]
+    for preset, k, sr in rows:
+        lines.append(f"| {preset} | {k:.1e} | {_fmt(sr, 2) if sr is None else f'{sr:.1e}'} |")
+    lines += ["", f"Unforced `meijaard2007` run, 4.6 m/s with a 0.5 rad/s roll kick, 10 s, rtol 1e-9: energy "
+                  f"drift {facts['energy_drift']:.1e} relative, holonomic residual {facts['hol']:.1e} m, rolling "
+                  f"residual {facts['nh']:.1e} m/s.", ""]
+    return "\n".join(lines)
+
+
+def readme_validation(facts: dict) -> str:
+    """The README's validation block, from the numbers of this run."""
+    f = facts
+    lines = ["| check | result |", "|---|---|"]
+    if "closed_form_rel" in f:
+        lines.append(f"| Meijaard et al. 2007 matrices vs. the closed form (bicycleparameters) | "
+                     f"{f['closed_form_rel']:.1e} relative |")
+    lines.append(f"| ... vs. the published digits | worst {f['published_worst_rel']:.1e} relative (8-15 digits) |")
+    lines.append(f"| weave / capsize speeds (published 4.292382 / 6.024262 m/s) | {f['weave']:.7f} / "
+                 f"{f['capsize']:.7f} m/s |")
+    for preset, k, sr in f.get("cross", []):
+        lines.append(f"| null space vs. KKT, {preset}, 100 random states | {k:.1e} relative |")
+        if sr is not None:
+            lines.append(f"| Pinocchio vs. independent sympy (Kane) model, {preset}, 100 random states | "
+                         f"{sr:.1e} relative |")
+    lines.append(f"| energy drift, unforced 10 s run | {f['energy_drift']:.1e} relative |")
+    lines.append(f"| constraint residuals along it | holonomic {f['hol']:.1e} m, rolling {f['nh']:.1e} m/s |")
+    lines.append(f"| seed Eq. 10 | {f['eq10_agree']} entries agree to the printed digits, {f['eq10_differ']} differ "
+                 "(a misprint and one wrong wheel-spin term, `docs/reproduction.md`) |")
+    if "vc" in f:
+        lines.append(f"| io-phi-rho critical speed (seed: 0.5906 m/s) | {f['vc']:.4f} m/s |")
+    if "speed_at_switch" in f:
+        lines.append(f"| propulsion from rest: speed after 12 s of steering | {f['speed_at_switch']:.4f} m/s, "
+                     f"then upright at {f['final_speed']:.4f} m/s |")
+    return "\n".join(lines)
+
+
+def _refresh_readme(path, facts: dict) -> None:
+    p = Path(path)
+    text = p.read_text()
+    a, b = "<!-- validation:start -->", "<!-- validation:end -->"
+    if a in text and b in text:
+        head, rest = text.split(a, 1)
+        _, tail = rest.split(b, 1)
+        from .simulate import atomic_write
+
+        new = head + a + "\n" + readme_validation(facts) + "\n" + b + tail
+        atomic_write(p, lambda f: f.write(new.encode()))
+
+
+def reproduce(out_dir="docs", quiet: bool = False, readme=None) -> int:
+    """Write the figures and ``reproduction.md`` into ``out_dir`` (and the README's validation block)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -405,19 +502,25 @@ def reproduce(out_dir="docs", quiet: bool = False) -> int:
         if not quiet:
             print(f"[{time.perf_counter() - t0:6.1f} s] {step}", file=sys.stderr, flush=True)
 
+    facts: dict = {}  # numbers gathered on the way, for the README's table
     parts = [section_intro()]
     parts.append(section_front_frame_sign())
-    parts.append(section_linear_model()[0])
+    parts.append(section_linear_model(facts)[0])
     progress("linear model")
-    parts.append(section_meijaard())
+    parts.append(section_meijaard(facts))
     progress("Meijaard validation")
+    parts.append(section_cross_checks(facts))
+    progress("cross-checks")
     parts.append(section_section3(out))
     progress("Section 3 controllers")
-    parts.append(section_section4(out, progress))
+    parts.append(section_section4(out, progress, facts))
     parts.append(section_section5(out, progress))
     text = "\n".join(parts)
     from .simulate import atomic_write
 
     atomic_write(out / "reproduction.md", lambda f: f.write(text.encode()))
     progress(f"wrote {out / 'reproduction.md'}")
+    if readme:
+        _refresh_readme(readme, facts)
+        progress(f"refreshed the validation table of {readme}")
     return 0

@@ -102,6 +102,8 @@ def summarize(result: SimulationResult, scenario: str, model: BicycleModel) -> d
         "max_nonholonomic_residual": float(np.max(result.nonholonomic_residual)),
         "energy_initial": float(E[0]),
         "energy_final": float(E[-1]),
+        "work_inputs": float(result.work[-1]),
+        "max_energy_balance_error": float(np.max(np.abs(E - E[0] - result.work))),
         "wall_time_s": float(result.wall_time_s),
         "rhs_evaluations": int(result.rhs_evaluations),
     }

@@ -38,10 +38,18 @@ def _run_one(args) -> dict:
     res, s = run("propulsion", params, **opts)
     last = res.t >= res.t[-1] - 2.0
     upright = bool(np.max(np.abs(res.coord("phi_r")[last])) < 0.01 and np.max(np.abs(res.coord("rho")[last])) < 0.01)
+    V = -model_radius(params) * res.speed("psi_r")[last]
+    steady = bool(V.size and np.ptp(V) < 1e-3 * abs(V[-1]))
     return {"status": s["status"], "message": s["message"], "t_end": s["t_end"],
             "speed_at_switch": s["speed_at_switch"], "final_speed": s["final_speed"],
-            "final_steer": float(res.coord("delta")[-1]), "upright_at_end": upright,
+            "final_steer": float(res.coord("delta")[-1]), "upright_at_end": upright, "steady_at_end": steady,
             "max_abs_phi_r": s["max_abs"]["phi_r"], "max_abs_rho": s["max_abs"]["rho"]}
+
+
+def model_radius(params) -> float:
+    from .params import resolve_params
+
+    return resolve_params(params).rear_wheel.radius
 
 
 def _options(name, value) -> dict:
@@ -85,8 +93,9 @@ def markdown_table(rows: List[dict], critical_speed: Optional[float] = None) -> 
     """The table for docs/reproduction.md.
 
     ``critical_speed`` [m/s] (of io-phi-rho) marks whether the switch came
-    above it; "accepted" means: finished, above it at the switch, and
-    upright (|phi_r|, |rho| < 0.01 rad) over the last 2 s.
+    above it; "accepted" means: finished, above it at the switch, upright
+    (|phi_r|, |rho| < 0.01 rad) and at constant speed (spread < 0.1 %) over
+    the last 2 s -- the acceptance figures of the propulsion scenario.
     """
     out = ["| setting | value | speed at switch [m/s] | final speed [m/s] | final steer [rad] | status | "
            "max abs(phi_r) [rad] | accepted |",
@@ -99,7 +108,8 @@ def markdown_table(rows: List[dict], critical_speed: Optional[float] = None) -> 
             val = f"**{val}** (default)"
         sw = "—" if r["speed_at_switch"] is None else f"{r['speed_at_switch']:.4f}"
         st = r["status"] if r["status"] == "finished" else f"{r['status']} at t = {r['t_end']:.2f} s"
-        ok = (r["status"] == "finished" and r["upright_at_end"] and r["speed_at_switch"] is not None
+        ok = (r["status"] == "finished" and r["upright_at_end"] and r["steady_at_end"]
+              and r["speed_at_switch"] is not None
               and (critical_speed is None or r["speed_at_switch"] > critical_speed))
         out.append(f"| {r['label']} | {val} | {sw} | {r['final_speed']:.4f} | {r['final_steer']:.4f} | {st} | "
                    f"{r['max_abs_phi_r']:.3f} | {'yes' if ok else 'no'} |")

@@ -97,6 +97,10 @@ class SimulationResult:
         Inputs applied [N m].
     energy : ndarray, shape (N,)
         ``T + V`` [J].
+    work : ndarray, shape (N,)
+        Work done by the inputs since the start, integrated with the state
+        (``W_dot = tau_delta delta_dot + tau_rho rho_dot``) [J]; the rolling
+        constraints do no work, so ``energy - energy[0] == work``.
     holonomic_residual : ndarray, shape (N,)
         ``max |f(q)|`` of the stored configuration [m, -].
     nonholonomic_residual : ndarray, shape (N,)
@@ -126,6 +130,7 @@ class SimulationResult:
     qdot: np.ndarray
     tau: np.ndarray
     energy: np.ndarray
+    work: np.ndarray
     holonomic_residual: np.ndarray
     nonholonomic_residual: np.ndarray
     projection_correction: float
@@ -152,7 +157,7 @@ class SimulationResult:
     def save(self, path) -> None:
         """Write an ``.npz`` file atomically (temporary file, then rename)."""
         arrays = dict(
-            t=self.t, q=self.q, v=self.v, qdot=self.qdot, tau=self.tau, energy=self.energy,
+            t=self.t, q=self.q, v=self.v, qdot=self.qdot, tau=self.tau, energy=self.energy, work=self.work,
             holonomic_residual=self.holonomic_residual, nonholonomic_residual=self.nonholonomic_residual,
             q_names=np.array(self.q_names), v_names=np.array(self.v_names),
             tau_names=np.array(self.tau_names),
@@ -169,7 +174,7 @@ class SimulationResult:
         """Read a file written by :meth:`save`."""
         with np.load(path, allow_pickle=False) as z:
             info = json.loads(str(z["info"]))
-            kw = {k: z[k] for k in ("t", "q", "v", "qdot", "tau", "energy", "holonomic_residual",
+            kw = {k: z[k] for k in ("t", "q", "v", "qdot", "tau", "energy", "work", "holonomic_residual",
                                     "nonholonomic_residual")}
             names = {k: tuple(str(x) for x in z[k]) for k in ("q_names", "v_names", "tau_names")}
         info["segments"] = [tuple(s) for s in info["segments"]]
@@ -220,7 +225,7 @@ class _Rhs:
             qp = project_configuration(m, self.data, q)
             self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
             q = qp
-        return q, y[self.n:]
+        return q, y[self.n:self.n + self.model.n_speeds]
 
     def state(self, t, y):
         m = self.model
@@ -232,7 +237,9 @@ class _Rhs:
     def __call__(self, t, y):
         self.nfev += 1
         _, _, terms, tau = self.state(t, y)
-        return np.concatenate([terms.qdot, terms.accelerations(tau)])
+        # last state: the work of the inputs, W_dot = tau . q_dot of the actuated coordinates
+        power = tau @ terms.qdot[self.model.idx_tau]
+        return np.concatenate([terms.qdot, terms.accelerations(tau), [power]])
 
 
 def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float = None, *,
@@ -306,7 +313,7 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
     nfev = 0
     max_corr = 0.0
     t0 = 0.0
-    y = np.concatenate([q0, v0])
+    y = np.concatenate([q0, v0, [0.0]])
     next_out = 0.0
     t_final = segments[-1].t_end
     try:
@@ -379,6 +386,7 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
     res = _collect(model, out_t, out_y, out_law)
     return SimulationResult(
         t=res["t"], q=res["q"], v=res["v"], qdot=res["qdot"], tau=res["tau"], energy=res["energy"],
+        work=res["work"],
         holonomic_residual=res["hol"], nonholonomic_residual=res["nh"],
         projection_correction=max_corr, status=status, message=message,
         success=(status == "finished"), t_event=t_event, rhs_evaluations=nfev,
@@ -393,10 +401,11 @@ def _collect(model: BicycleModel, ts, ys, laws) -> dict:
     N = len(ts)
     out = dict(t=np.array(ts, dtype=float), q=np.zeros((N, model.nq)), v=np.zeros((N, model.n_speeds)),
                qdot=np.zeros((N, model.nq)), tau=np.zeros((N, model.n_tau)), energy=np.zeros(N),
-               hol=np.zeros(N), nh=np.zeros(N))
+               hol=np.zeros(N), nh=np.zeros(N), work=np.zeros(N))
     for i, (t, y, law) in enumerate(zip(ts, ys, laws)):
         q = project_configuration(model, data, y[: model.nq])
-        v = y[model.nq:]
+        v = y[model.nq:model.nq + model.n_speeds]
+        out["work"][i] = y[-1]
         terms = reduced_terms(model, data, q, v)
         tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
         out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau

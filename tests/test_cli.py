@@ -85,3 +85,23 @@ def test_module_entry_point():
     r = subprocess.run([sys.executable, "-m", "bike_pin", "linearize", "--params", "meijaard2007", "--json"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and json.loads(r.stdout)["params"] == "meijaard2007"
+
+
+def test_ctrl_c_stops_and_saves(tmp_path):
+    """SIGINT during a long run: the run stops with status 'interrupted' and is still saved."""
+    import signal
+    import time
+
+    from bike_pin.simulate import SimulationResult
+
+    f = tmp_path / "run.npz"
+    p = subprocess.Popen([sys.executable, "-m", "bike_pin", "simulate", "free", "--params", "meijaard2007",
+                          "--duration", "1000", "--out", str(f), "--json", "--quiet"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    d = json.loads(out)
+    assert d["status"] == "interrupted", err
+    r = SimulationResult.load(f)
+    assert r.status == "interrupted" and 0 < r.t[-1] < 1000

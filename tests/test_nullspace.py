@@ -69,3 +69,20 @@ def test_singular_A_k_is_reported(models):
     A = np.zeros((9, m.nq))
     with pytest.raises(SingularConstraintError, match="A_k is singular"):
         null_space(m, A)
+
+
+@pytest.mark.parametrize("name", PRESET_NAMES)
+def test_fast_path_equals_contact_point_construction(models, name):
+    """The dynamics' closed-form rolling rows and drift equal the generic contact-point ones."""
+    from bike_pin.nullspace import _drift_from_data, _fill_A_pin
+    import pinocchio as pin
+
+    m = models[name]
+    d = m.create_data()
+    rng = np.random.default_rng(9)
+    for _ in range(30):
+        q, v, _ = random_state(m, d, rng)
+        t = reduced_terms(m, d, q, v)
+        A_generic = constraint_matrix(m, d, q)
+        np.testing.assert_allclose(t.A, A_generic, atol=1e-13)
+        np.testing.assert_allclose(t.drift, drift(m, d, q, t.qdot), atol=1e-11 * max(1, np.max(np.abs(t.drift))))

@@ -93,3 +93,19 @@ def test_io_controller_below_critical_speed_stops_with_status(models):
 def test_gait_needs_rider(models):
     with pytest.raises((GainError, ValueError), match="rider"):
         scenarios.run("propulsion", "meijaard2007")
+
+
+@pytest.mark.slow
+def test_propulsion_work_equals_energy_gain(propulsion):
+    """Energy gained = work of the rider's torques (integrated with the state): rolling does no work."""
+    res, s = propulsion
+    gain = res.energy - res.energy[0]
+    assert gain[-1] > 10.0  # the rider puts energy in
+    assert np.max(np.abs(gain - res.work)) < 1e-6 * np.max(np.abs(res.energy))
+    # and the quadrature of the sampled power agrees where the sampling resolves it (the io phase)
+    from scipy.integrate import simpson
+
+    sel = res.t >= 14.0
+    i_d, i_r = res.q_names.index("delta"), res.q_names.index("rho")
+    power = res.tau[:, 0] * res.qdot[:, i_d] + res.tau[:, 1] * res.qdot[:, i_r]
+    assert simpson(power[sel], x=res.t[sel]) == pytest.approx(res.work[-1] - res.work[sel][0], abs=1e-4)

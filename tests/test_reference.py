@@ -21,12 +21,24 @@ from bike_pin.reference import ReferenceModel  # noqa: E402
 PRESETS = {"seed": seed, "meijaard2007": meijaard2007}
 N_STATES = 100
 
-#: Meijaard et al. 2007, Table 2 (printed digits); their sign convention
-#: (roll right, steer right positive), K0 without the factor g.
-MEIJAARD_M = np.array([[80.81722, 2.31941332], [2.31941332, 0.29784188]])
-MEIJAARD_C1 = np.array([[0.0, 33.86641391], [-0.85035641, 1.68540397]])
-MEIJAARD_K0 = np.array([[-80.95, -2.59951685], [-2.59951685, -0.80329488]])
-MEIJAARD_K2 = np.array([[0.0, 76.5973459], [0.0, 2.65431524]])
+#: Meijaard et al. 2007, Table 2, as printed; their sign convention (roll
+#: right, steer right positive), K0 without the factor g.
+MEIJAARD_PRINTED = {
+    "M": [["80.81722", "2.31941332"], ["2.31941332", "0.29784188"]],
+    "C1": [["0", "33.86641391"], ["-0.85035641", "1.68540397"]],
+    "K0": [["-80.95", "-2.59951685"], ["-2.59951685", "-0.80329488"]],
+    "K2": [["0", "76.5973459"], ["0", "2.65431524"]],
+}
+
+
+def _printed(table):
+    """Values and half a unit of the last printed digit of a printed table."""
+    val = np.array([[float(x) for x in row] for row in table])
+    half = np.array([[0.5 * 10.0 ** -(len(x.split(".")[1]) if "." in x else 0) for x in row]
+                     for row in table])
+    return val, half
+
+
 #: Roll left positive here: q_ours = D q_Meijaard, so X_ours = D X_Meijaard D.
 FLIP = np.diag([-1.0, 1.0])
 
@@ -98,6 +110,16 @@ def test_mapping_round_trip(ref):
         np.testing.assert_allclose(ref.to_project(q_ref), q, rtol=0, atol=1e-12)
 
 
+def test_missing_sympy_is_named(monkeypatch):
+    import sys
+
+    from bike_pin.reference import derivation
+
+    monkeypatch.setitem(sys.modules, "sympy", None)
+    with pytest.raises(ImportError, match="sympy"):
+        derivation.require_sympy()
+
+
 def test_frozen(ref):
     with pytest.raises(AttributeError):
         ref.params = None
@@ -158,18 +180,15 @@ def _lateral(lin):
 
 
 def test_meijaard_published_values(ref_meijaard):
-    lin = ref_meijaard.linearize(5.0)
-    lat = _lateral(lin)
+    lat = _lateral(ref_meijaard.linearize(5.0))
     g = ref_meijaard.params.gravity
-    # Table 2 prints 8 significant digits at most (80.95 has 4): compare to half
-    # a unit of the last printed digit of each entry.
-    for name, table, scale in (("M", MEIJAARD_M, 1.0), ("C1", MEIJAARD_C1, 1.0),
-                               ("K0", MEIJAARD_K0, g), ("K2", MEIJAARD_K2, 1.0)):
-        ours = lat[name] / scale
-        theirs = FLIP @ table @ FLIP
-        half_ulp = np.where(theirs == 0, 1e-12, 0.5 * 10.0 ** (np.floor(np.log10(np.abs(theirs) + 1e-300)) - 7))
-        half_ulp[np.abs(theirs) == 80.95] = 0.005  # printed to 2 decimals
-        assert np.all(np.abs(ours - theirs) <= half_ulp), (name, ours, theirs)
+    for name, table in MEIJAARD_PRINTED.items():
+        theirs, half = _printed(table)
+        theirs = FLIP @ theirs @ FLIP
+        ours = lat[name] / (g if name == "K0" else 1.0)
+        # printed zeros are exact zeros (to round-off)
+        half = np.where(theirs == 0, 1e-12, half)
+        assert np.all(np.abs(ours - theirs) <= half), (name, ours, theirs)
 
 
 def test_meijaard_closed_form(ref_meijaard):
@@ -237,7 +256,6 @@ def test_linearization_predicts_small_motion(ref):
         lin_acc = Minv @ (lin.B @ (eps * tau) - 5.0 * lin.C1 @ (eps * du_dir)
                           - (lin.K0 + 25.0 * lin.K2) @ dq)
         errs.append(np.max(np.abs(acc - lin_acc)) / eps)
-    print("linearization remainder / eps:", errs)
     assert errs[0] < 1e-2  # linear terms agree (|linear part|/eps is O(10..100)) ...
     assert errs[1] < 0.6 * errs[0]  # ... and the remainder is at least O(eps^2)
 
@@ -311,7 +329,8 @@ def test_energy_conservation(ref):
     E, pe, sol = _energy_drift(ref, x0, 2.0)
     exchange = np.ptp(pe)
     assert exchange > 0.05  # J: the test exercises a real kinetic/potential exchange
-    assert np.max(np.abs(E - E[0])) <= 1e-8 * abs(E[0]), (np.max(np.abs(E - E[0])), E[0])
+    # observed ~1e-13 relative with rtol = atol = 1e-12
+    assert np.max(np.abs(E - E[0])) <= 1e-10 * abs(E[0]), (np.max(np.abs(E - E[0])), E[0])
 
 
 # ---------------------------------------------------------------------------
@@ -356,7 +375,9 @@ def pin_pair(request):
 def test_pinocchio_names(pin_pair):
     model, _, ref, _, _ = pin_pair
     assert tuple(model.q_names) == ref.q_names
-    assert tuple(model.v_names) == ref.u_names
+    # same speeds in the same order; the Pinocchio side may name a speed
+    # after its coordinate ("phi_r") rather than its rate ("phi_r_dot")
+    assert [n.removesuffix("_dot") for n in model.v_names] == [n.removesuffix("_dot") for n in ref.u_names]
 
 
 def test_pinocchio_forward_dynamics(pin_pair):

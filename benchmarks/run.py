@@ -1,0 +1,193 @@
+"""`make bench`: timings of the dynamics and of whole runs -> benchmarks/results.json and the README table.
+
+One process; every timing is a median over many calls after warm-up.
+The README's performance table (between the ``perf:start`` / ``perf:end``
+markers) is generated from ``results.json`` by this script.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+from bike_pin.params import InertiaWarning  # noqa: E402
+
+warnings.simplefilter("ignore", InertiaWarning)
+
+N_CALLS = 2000
+N_AGREEMENT = 100
+
+
+def median_us(fn, n_calls=N_CALLS, warmup=100) -> float:
+    for _ in range(warmup):
+        fn()
+    clock = time.perf_counter
+    t = np.empty(n_calls)
+    for i in range(n_calls):
+        t0 = clock()
+        fn()
+        t[i] = clock() - t0
+    return float(np.median(t) * 1e6)
+
+
+def machine() -> dict:
+    import numpy
+    import pinocchio
+    import scipy
+
+    try:
+        import sympy
+
+        sv = sympy.__version__
+    except ImportError:
+        sv = None
+    try:
+        from threadpoolctl import threadpool_info
+
+        blas = [f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')})" for i in threadpool_info()]
+    except ImportError:
+        blas = None
+    return {"cores": os.cpu_count(), "platform": platform.platform(), "processor": platform.machine(),
+            "python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
+            "pin": pinocchio.__version__, "sympy": sv, "blas": blas,
+            "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE")}
+
+
+def state(model, data, rng):
+    from bike_pin.kinematics import complete_configuration
+
+    kw = dict(phi_r=rng.uniform(-0.5, 0.5), delta=rng.uniform(-0.8, 0.8), theta_r=rng.uniform(-3, 3))
+    if model.has_rider:
+        kw["rho"] = rng.uniform(-0.5, 0.5)
+    q = complete_configuration(model, data, **kw)
+    v = rng.normal(size=model.n_speeds)
+    v[1] *= 10
+    return q, v, rng.normal(size=model.n_tau)
+
+
+def main() -> int:
+    from bike_pin.dynamics import forward_dynamics
+    from bike_pin.kinematics import reference_configuration
+    from bike_pin.model import build_model
+    from bike_pin.scenarios import run
+    from bike_pin.simulate import simulate
+
+    out = {"machine": machine(), "rhs_us": {}, "agreement": {}, "simulate": {}, "notes": {}}
+    rng = np.random.default_rng(2026)
+    for preset in ("seed", "meijaard2007"):
+        m = build_model(preset)
+        d = m.create_data()
+        q, v, tau = state(m, d, rng)
+        out["rhs_us"][f"pinocchio/{preset}"] = median_us(lambda: forward_dynamics(m, d, q, v, tau))
+        print(f"pinocchio {preset}: {out['rhs_us'][f'pinocchio/{preset}']:.1f} us", file=sys.stderr)
+        try:
+            from bike_pin.reference import ReferenceModel
+
+            ref = ReferenceModel(m.params)
+            out["rhs_us"][f"sympy-lambdify/{preset}"] = median_us(lambda: ref.accelerations(q, v, tau))
+            worst = 0.0
+            for _ in range(N_AGREEMENT):
+                qs, vs, ts = state(m, d, rng)
+                a = forward_dynamics(m, d, qs, vs, ts)
+                b = ref.accelerations(qs, vs, ts)
+                worst = max(worst, float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))))
+            out["agreement"][preset] = {"max_rel_error": worst, "states": N_AGREEMENT}
+            try:
+                from bench_reference import time_reference_rhs_compiled
+
+                out["rhs_us"][f"sympy-C/{preset}"] = time_reference_rhs_compiled(preset, N_CALLS)
+            except Exception as exc:  # noqa: BLE001 - report why the compiled variant is missing
+                out["notes"][f"sympy-C/{preset}"] = f"not built: {exc}"
+        except ImportError as exc:
+            out["notes"]["reference"] = f"sympy reference unavailable: {exc}"
+    # Pinocchio baseline: a standard robot of example-robot-data (v6 ships the URDFs
+    # without Python loaders; the model is read the way its loaders read it)
+    try:
+        import importlib.metadata as md
+
+        import pinocchio as pin
+
+        share = md.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")
+        urdf = Path(share) / "robots" / "talos_data" / "robots" / "talos_reduced.urdf"
+        pm = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+        pd = pm.createData()
+        qn = pin.neutral(pm)
+        vz = np.zeros(pm.nv)
+        out["rhs_us"]["pinocchio-aba/talos"] = median_us(lambda: pin.aba(pm, pd, qn, vz, vz))
+        out["notes"]["pinocchio-aba/talos"] = (f"baseline: one Pinocchio ABA call on TALOS (nv = {pm.nv}) "
+                                               "from example-robot-data")
+    except Exception as exc:  # noqa: BLE001
+        out["notes"]["pinocchio-aba/talos"] = f"baseline unavailable: {exc}"
+    # whole runs
+    m = build_model("meijaard2007")
+    v0 = np.array([0.5, -4.6 / 0.3, 0.0])
+    simulate(m, reference_configuration(m), v0, 0.5)  # warm-up
+    walls = []
+    for _ in range(3):
+        r = simulate(m, reference_configuration(m), v0, 10.0, rtol=1e-9, atol=1e-10)
+        walls.append(r.wall_time_s)
+    w = float(np.median(walls))
+    out["simulate"]["free/meijaard2007 10 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
+                                                 "realtime_factor": 10.0 / w}
+    walls = []
+    for _ in range(3):
+        r, s = run("propulsion", "seed")
+        walls.append(r.wall_time_s)
+    w = float(np.median(walls))
+    out["simulate"]["propulsion/seed 20 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
+                                               "realtime_factor": 20.0 / w}
+    (HERE / "results.json").write_text(json.dumps(out, indent=2) + "\n")
+    write_readme_table(out)
+    print(json.dumps(out["rhs_us"], indent=1))
+    print(json.dumps(out["simulate"], indent=1))
+    return 0
+
+
+def readme_table(res: dict) -> str:
+    m = res["machine"]
+    lines = [f"Measured by `make bench` on {m['cores']} cores, {m['processor']}, Python {m['python']}, "
+             f"numpy {m['numpy']}, pin {m['pin']}, sympy {m['sympy']} (medians of {N_CALLS} calls after warm-up; "
+             "`benchmarks/results.json`).", "",
+             "| reduced dynamics, one call | median [us] |", "|---|---|"]
+    for k, v in res["rhs_us"].items():
+        lines.append(f"| {k} | {v:.1f} |")
+    lines += ["", "| run | wall [s] | dynamics evaluations | real-time factor |", "|---|---|---|---|"]
+    for k, v in res["simulate"].items():
+        lines.append(f"| {k} | {v['wall_s']:.3f} | {v['rhs_evaluations']} | {v['realtime_factor']:.1f} |")
+    if res["agreement"]:
+        ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items())
+        lines += ["", f"Pinocchio vs. sympy reference, accelerations at {N_AGREEMENT} random states, largest "
+                      f"relative difference: {ag}."]
+    for k, v in res.get("notes", {}).items():
+        if "not built" in v or "unavailable" in v:
+            lines.append(f"\nNote ({k}): {v}")
+    return "\n".join(lines)
+
+
+def write_readme_table(res: dict) -> None:
+    readme = ROOT / "README.md"
+    if not readme.exists():
+        return
+    text = readme.read_text()
+    a, b = "<!-- perf:start -->", "<!-- perf:end -->"
+    if a in text and b in text:
+        head, rest = text.split(a, 1)
+        _, tail = rest.split(b, 1)
+        readme.write_text(head + a + "\n" + readme_table(res) + "\n" + b + tail)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--table":
+        write_readme_table(json.loads((HERE / "results.json").read_text()))
+        raise SystemExit(0)
+    raise SystemExit(main())
