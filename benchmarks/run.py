@@ -110,6 +110,36 @@ def main() -> int:
                 out["notes"][f"sympy-C/{preset}"] = f"not built: {exc}"
         except ImportError as exc:
             out["notes"]["reference"] = f"sympy reference unavailable: {exc}"
+    # where the time goes: the Pinocchio calls of one reduced-dynamics evaluation, alone
+    import pinocchio as pin
+
+    m = build_model("seed")
+    d = m.create_data()
+    q, v, tau = state(m, d, rng)
+    pm, pd = m.pin_model, d.pin_data
+    qp = q[m.seed_of_pin]
+    vp = np.linspace(-1, 1, m.nq)
+    f = m.frame_ids
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def pin_calls():
+        pin.computeJointJacobians(pm, pd, qp)
+        pin.updateFramePlacements(pm, pd)
+        for name in ("front_axle_R", "front_roll", "front_hub"):
+            pin.getFrameJacobian(pm, pd, f[name], LWA)
+        pd.oMf[f["front_axle_R"]].rotation
+        pin.forwardKinematics(pm, pd, qp, vp, d.zero_v)
+        for name in ("front_axle_R", "front_roll", "front_hub"):
+            pin.getFrameClassicalAcceleration(pm, pd, f[name], LWA)
+        for name in ("front_axle_R", "front_roll"):
+            pin.getFrameVelocity(pm, pd, f[name], LWA)
+        pd.oMf[f["front_axle_R"]].rotation
+        pin.crba(pm, pd, qp)
+        pin.nonLinearEffects(pm, pd, qp, vp)
+
+    out["rhs_us"]["pinocchio calls only/seed"] = median_us(pin_calls)
+    out["notes"]["pinocchio calls only/seed"] = ("the Pinocchio calls one pinocchio/seed evaluation makes, timed "
+                                                 "alone; the rest of that evaluation is numpy/Python glue")
     # Pinocchio baseline: a standard robot of example-robot-data (v6 ships the URDFs
     # without Python loaders; the model is read the way its loaders read it)
     try:

@@ -24,7 +24,12 @@ from .kinematics import update_kinematics
 from .model import BicycleData, BicycleModel, ModelError
 from scipy.linalg.lapack import dgesv, dposv
 
-from .nullspace import SINGULAR_RATIO, SingularConstraintError, _drift_from_data, _fill_A_pin, constraint_matrix, null_space
+from .nullspace import SingularConstraintError, _drift_from_data, _fill_A_pin, constraint_matrix, null_space
+
+
+#: The fast path calls A_k singular when an entry of A_k^{-1} [A_d | I]
+#: exceeds this (A has entries of order one: lengths of ~1 m, unit rows).
+SINGULAR_INVERSE = 1e12
 
 
 class ReducedTerms:
@@ -169,14 +174,12 @@ def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.n
     rhs = data.rhs_k
     rhs[:, :n] = A[:, model.d_pin]
     lu, _, X, info = dgesv(Ak, rhs)
-    if info != 0:
+    # X = A_k^{-1} [A_d | I]: its size is the symptom of a singular A_k (the
+    # rows of A have unit-order entries, so |A_k^{-1}| ~ condition number)
+    big = np.abs(X).max()
+    if info != 0 or not big < SINGULAR_INVERSE:
         raise SingularConstraintError(
-            f"A_k is exactly singular: the speeds {model.v_names} do not parametrize the admissible "
-            "motions at this configuration")
-    du = np.abs(lu.diagonal())
-    if not du.min() > SINGULAR_RATIO * du.max():
-        raise SingularConstraintError(
-            f"A_k is singular (pivot ratio {du.min() / du.max():.3e} < {SINGULAR_RATIO:.0e}): the speeds "
+            f"A_k is singular (|A_k^-1| = {big:.3e}, LAPACK info {info}): the speeds "
             f"{model.v_names} do not parametrize the admissible motions at this configuration"
         )
     G = data.G_pin.copy()

@@ -126,6 +126,9 @@ class BicycleData:
         self.G_pin = np.zeros((model.nq, model.n_speeds))
         self.G_pin[model.d_pin, np.arange(model.n_speeds)] = 1.0
         self.A_pin = np.zeros((9, model.nq))
+        self.A_fast = np.zeros((9, model.nq))
+        for k, (ix, iy, _, _) in zip((5, 7), model.roll_cols):
+            self.A_fast[k, ix] = self.A_fast[k + 1, iy] = 1.0
         #: right-hand side [A_d | I] of the A_k solve (identity part fixed)
         self.rhs_k = np.zeros((9, model.n_speeds + 9))
         self.rhs_k[:, model.n_speeds:] = np.eye(9)

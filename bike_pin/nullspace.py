@@ -53,7 +53,8 @@ def _fill_A_pin(model: BicycleModel, data: BicycleData, qp: np.ndarray = None) -
     pm, pd = model.pin_model, data.pin_data
     f = model.frame_ids
     p = model.params
-    A = data.A_pin
+    # the fast path keeps its own buffer: its rolling rows have fixed sparsity
+    A = data.A_fast if qp is not None else data.A_pin
     JR = pin.getFrameJacobian(pm, pd, f["front_axle_R"], LWA)
     JF = pin.getFrameJacobian(pm, pd, f["front_roll"], LWA)  # non-spinning: psi_f drops out
     JH = pin.getFrameJacobian(pm, pd, f["front_hub"], LWA)
@@ -61,14 +62,13 @@ def _fill_A_pin(model: BicycleModel, data: BicycleData, qp: np.ndarray = None) -
     A[0:3] = JR[:3] - JH[:3]
     A[3:5] = RR[:, ::2].T @ (JR[3:] - JF[3:])
     if qp is not None:
-        A[5:] = 0.0
-        for k, (ix, iy, ith, ipsi), radius in ((5, model.roll_cols[0], p.rear_wheel.radius),
-                                               (7, model.roll_cols[1], p.front_wheel.radius)):
-            th = qp[ith]
-            A[k, ix] = 1.0
-            A[k, ipsi] = radius * math.cos(th)
-            A[k + 1, iy] = 1.0
-            A[k + 1, ipsi] = radius * math.sin(th)
+        (_, _, ith, ipsi), (_, _, jth, jpsi) = model.roll_cols
+        Rr, Rf = p.rear_wheel.radius, p.front_wheel.radius
+        # rows 5-8 hold ones at x, y (set once in BicycleData) and these four entries
+        A[5, ipsi] = Rr * math.cos(qp[ith])
+        A[6, ipsi] = Rr * math.sin(qp[ith])
+        A[7, jpsi] = Rf * math.cos(qp[jth])
+        A[8, jpsi] = Rf * math.sin(qp[jth])
         return A
     k = 5
     for wheel, roll, radius in (("rear_wheel", "rear_roll", p.rear_wheel.radius),
@@ -170,13 +170,16 @@ def _drift_from_data(model: BicycleModel, data: BicycleData, qp: np.ndarray = No
     RR = pd.oMf[f["front_axle_R"]].rotation
     out = np.empty(9)
     out[0:3] = aR.linear - aH
-    out[3:5] = RR[:, ::2].T @ ((aR.angular - aF.angular) - _cross(wR, wR - wF))
+    # omega_R x (omega_R - omega_F) = omega_F x omega_R
+    out[3:5] = RR[:, ::2].T @ ((aR.angular - aF.angular) - _cross(wF, wR))
     if qp is not None:
-        for k, (_, _, ith, ipsi), radius in ((5, model.roll_cols[0], p.rear_wheel.radius),
-                                             (7, model.roll_cols[1], p.front_wheel.radius)):
-            th, w = qp[ith], radius * vp[ipsi] * vp[ith]
-            out[k] = -w * math.sin(th)
-            out[k + 1] = w * math.cos(th)
+        (_, _, ith, ipsi), (_, _, jth, jpsi) = model.roll_cols
+        w = p.rear_wheel.radius * vp[ipsi] * vp[ith]
+        out[5] = -w * math.sin(qp[ith])
+        out[6] = w * math.cos(qp[ith])
+        w = p.front_wheel.radius * vp[jpsi] * vp[jth]
+        out[7] = -w * math.sin(qp[jth])
+        out[8] = w * math.cos(qp[jth])
         return out
     k = 5
     for wheel, roll, radius, w_roll in (("rear_wheel", "rear_roll", p.rear_wheel.radius, None),

@@ -741,6 +741,14 @@ def live_replay(result, speed: float = 1.0, fps: Optional[float] = None, wait: b
                 import webbrowser
 
                 webbrowser.open(server.web_url, new=2)
+            if not wait:
+                print(f"waiting up to {timeout:g} s for a browser (use --wait to wait without limit)",
+                      file=out, flush=True)
+            if not _wait_for_browser(vis, None if wait else timeout):
+                print("no browser connected; stopping the server", file=out, flush=True)
+                return info
+            # the scene is sent after a browser has connected: with meshcat 0.3.2 a scene loaded
+            # before the first websocket opens left the server unresponsive
             viz = MeshcatVisualizer(scene.model.pin_model, scene.gmodel, scene.gmodel)
             viz.initViewer(viewer=vis)
             viz.loadViewerModel(rootNodeName="bike")
@@ -750,12 +758,6 @@ def live_replay(result, speed: float = 1.0, fps: Optional[float] = None, wait: b
             for i in range(len(scene.trace_chunks)):
                 vis.window.send(_Raw(_set_property(f"/trace/c{i:04d}", "visible", False)))
             viz.display(scene.model.to_pin(scene.q[0]))
-            if not wait:
-                print(f"waiting up to {timeout:g} s for a browser (use --wait to wait without limit)",
-                      file=out, flush=True)
-            if not _wait_for_browser(vis, None if wait else timeout):
-                print("no browser connected; stopping the server", file=out, flush=True)
-                return info
             info["browser"] = True
             targets = scene.camera_targets()
             chunk_start = [k0 for k0, _ in scene.trace_chunks]

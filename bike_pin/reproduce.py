@@ -281,6 +281,8 @@ def section_section4(out_dir: Path, progress, facts: dict) -> str:
     plot_run(res, out_dir / "fig7_propulsion.png", title="Fig. 7: propulsion by steering, pole placement, "
              "then io-phi-rho at 12 s")
     progress("propulsion run")
+    replay_note = _replay_screenshot(res, out_dir)
+    progress("replay screenshot")
     try:
         from .analysis import critical_speeds
 
@@ -325,6 +327,8 @@ def section_section4(out_dir: Path, progress, facts: dict) -> str:
         "",
         "![Fig. 7](fig7_propulsion.png)",
         "",
+        replay_note,
+        "",
         "**Sensitivity** (one setting at a time around the default; K_d = 2 sqrt(K_p); \"accepted\" = finished, "
         f"above {vc:.4f} m/s at the switch, upright and at constant speed over the last 2 s). Regenerate with "
         "`bike-pin reproduce`:",
@@ -340,6 +344,24 @@ def section_section4(out_dir: Path, progress, facts: dict) -> str:
         "relation between steer, roll and lean, not from the steer amplitude alone.",
         "",
     ])
+
+
+def _replay_screenshot(res, out_dir: Path) -> str:
+    """Export the run's offline replay and photograph it at t = 10 s in headless Chromium."""
+    import tempfile
+
+    try:
+        from .replay import export_html, find_chromium, screenshot
+    except ImportError as exc:
+        return f"(replay screenshot skipped: {exc})"
+    if find_chromium() is None:
+        return "(replay screenshot skipped: no Chromium on this machine)"
+    with tempfile.TemporaryDirectory() as tmp:
+        html = Path(tmp) / "propulsion.html"
+        size = export_html(res, html)
+        screenshot(html, out_dir / "replay.png", 10.0)
+    return (f"The same run in the offline replay (`bike-pin simulate propulsion --html run.html`, "
+            f"{size / 1e6:.2f} MB), at t = 10 s in headless Chromium:\n\n![replay](replay.png)")
 
 
 def section_section5(out_dir: Path, progress) -> str:

@@ -174,8 +174,10 @@ class SimulationResult:
         """Read a file written by :meth:`save`."""
         with np.load(path, allow_pickle=False) as z:
             info = json.loads(str(z["info"]))
-            kw = {k: z[k] for k in ("t", "q", "v", "qdot", "tau", "energy", "work", "holonomic_residual",
+            kw = {k: z[k] for k in ("t", "q", "v", "qdot", "tau", "energy", "holonomic_residual",
                                     "nonholonomic_residual")}
+            # files written before the input work was recorded have no 'work'
+            kw["work"] = z["work"] if "work" in z.files else np.full(kw["t"].shape, np.nan)
             names = {k: tuple(str(x) for x in z[k]) for k in ("q_names", "v_names", "tau_names")}
         info["segments"] = [tuple(s) for s in info["segments"]]
         return cls(**kw, **names, **info)
@@ -191,6 +193,10 @@ def atomic_write(path, writer: Callable) -> None:
     directory = os.path.dirname(os.path.abspath(path))
     os.makedirs(directory, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=directory)
+    # mkstemp creates 0600; give the file the permissions a plain open() would
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
     try:
         with os.fdopen(fd, "wb") as f:
             writer(f)

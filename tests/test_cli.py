@@ -95,12 +95,18 @@ def test_ctrl_c_stops_and_saves(tmp_path):
     from bike_pin.simulate import SimulationResult
 
     f = tmp_path / "run.npz"
-    p = subprocess.Popen([sys.executable, "-m", "bike_pin", "simulate", "free", "--params", "meijaard2007",
-                          "--duration", "1000", "--out", str(f), "--json", "--quiet"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
+    # the signal must arrive once the integration runs (not during start-up, which is
+    # slower on a loaded machine): retry with a later signal if it came too early
+    for delay in (4.0, 10.0, 25.0):
+        p = subprocess.Popen([sys.executable, "-m", "bike_pin", "simulate", "free", "--params", "meijaard2007",
+                              "--duration", "1000", "--out", str(f), "--json", "--quiet"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=120)
+        if out.strip():
+            break
+        assert p.returncode == 130 and "interrupted" in err  # stopped before the run began
     d = json.loads(out)
     assert d["status"] == "interrupted", err
     r = SimulationResult.load(f)

@@ -83,3 +83,13 @@ def test_bad_input(models):
         simulate(m, q0, np.zeros(3), 1.0)
     with pytest.raises(SimulationError, match="finite"):
         simulate(m, q0 * np.nan, np.zeros(4), 1.0)
+
+
+def test_saved_file_permissions_follow_umask(free_run, tmp_path):
+    f = tmp_path / "perm.npz"
+    old = os.umask(0o022)
+    try:
+        free_run.save(f)
+    finally:
+        os.umask(old)
+    assert (f.stat().st_mode & 0o777) == 0o644
