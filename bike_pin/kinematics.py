@@ -25,8 +25,23 @@ from .model import BicycleData, BicycleModel, ModelError
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
-#: Newton tolerance on the holonomic residual [m or -]; round-off level.
+#: Newton tolerance on the holonomic residual [m or -]; round-off level near
+#: the origin.  Far from it the residual, a difference of two positions,
+#: cannot beat their round-off: see :func:`residual_tolerance`.
 HOLONOMIC_TOL = 1e-13
+#: Round-off allowance per metre of distance from the origin [-].
+_ROUNDOFF_PER_M = 64 * np.finfo(float).eps
+
+
+def residual_tolerance(model: BicycleModel, q: np.ndarray, tol: float = HOLONOMIC_TOL) -> float:
+    """``tol`` plus the round-off of positions at the bicycle's distance from the origin [m].
+
+    After a long run the contact points are hundreds of metres away and
+    ``p_R - p_F`` carries an absolute round-off of ~eps |p|.
+    """
+    i = model.idx
+    far = max(abs(q[i["x_r"]]), abs(q[i["y_r"]]), abs(q[i["x_f"]]), abs(q[i["y_f"]]))
+    return tol + _ROUNDOFF_PER_M * far
 #: Coordinates solved from the holonomic constraints.
 DEPENDENT_CONFIG = ("gamma", "x_f", "y_f", "theta_f", "phi_f")
 
@@ -173,7 +188,8 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
     Returns
     -------
     ndarray, shape (nq,)
-        An admissible configuration, ``|f(q)|_inf <= tol``.
+        An admissible configuration, ``|f(q)|_inf <= tol`` (plus the position
+        round-off far from the origin, :func:`residual_tolerance`).
 
     Raises
     ------
@@ -187,6 +203,7 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
     if not np.all(np.isfinite(q)):
         raise ModelError("q must be finite")
     dep = np.array([model.idx[n] for n in DEPENDENT_CONFIG])
+    tol = residual_tolerance(model, q, tol)
     r = holonomic_residual(model, data, q)
     err = np.max(np.abs(r))
     for _ in range(max_iter):

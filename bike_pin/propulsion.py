@@ -30,9 +30,10 @@ from .model import build_model
 from .scenarios import ScenarioError, _max_abs, _opt, summarize
 from .simulate import Segment, simulate
 
-#: Eq. 20 gains: with V ~ 2.5 m/s they give lateral error dynamics
-#: e'' + V K_d e' + V K_p e = 0 with a double pole near -0.5 1/s, slow
-#: against the roll loop (double pole at -4 1/s) so the roll follows phi_d.
+#: Eq. 20 gains.  Small-angle lateral error dynamics: e'' + V K_d e' + V K_p e = 0,
+#: critically damped (double pole at -0.5 1/s) at V = 2.5 m/s, slower and
+#: lightly underdamped at the ~0.9 m/s the seed's run reaches -- always slow
+#: against the roll loop (double pole at -4 1/s), so the roll follows phi_d.
 LANE_KP = 0.1  # [1/(m s)]
 LANE_KD = 0.4  # [1/m]
 #: Largest roll the path follower may ask for [rad].

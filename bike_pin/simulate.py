@@ -27,7 +27,7 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from .dynamics import energy, reduced_terms
-from .kinematics import holonomic_residual, project_configuration
+from .kinematics import holonomic_residual, project_configuration, residual_tolerance
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
 
@@ -227,7 +227,7 @@ class _Rhs:
         m = self.model
         q = y[: self.n]
         r = holonomic_residual(m, self.data, q)
-        if np.max(np.abs(r)) > PROJECTION_TOL:
+        if np.max(np.abs(r)) > residual_tolerance(m, q, PROJECTION_TOL):
             qp = project_configuration(m, self.data, q)
             self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
             q = qp

@@ -36,7 +36,9 @@ def test_completed_states_satisfy_geometry(models, name):
     rng = np.random.default_rng(1)
     for _ in range(50):
         q, _, _ = random_state(m, d, rng)
-        assert np.max(np.abs(holonomic_residual(m, d, q))) <= 1e-13
+        from bike_pin.kinematics import residual_tolerance
+
+        assert np.max(np.abs(holonomic_residual(m, d, q))) <= residual_tolerance(m, q) <= 2e-13
         c = contact_points(m, d, q)
         # both wheels touch the ground; the front contact agrees through both trees
         assert abs(c["rear"][2]) < 1e-14 and abs(c["front"][2]) < 1e-13
@@ -71,3 +73,19 @@ def test_errors(models):
         complete_configuration(m, d, delta=float("nan"))
     with pytest.raises(ModelError, match="rigid rider"):
         complete_configuration(models["meijaard2007"], models["meijaard2007"].create_data(), rho=0.1)
+
+
+def test_projection_far_from_the_origin(models):
+    """After long runs the bicycle is far away: Newton's tolerance allows for position round-off."""
+    from bike_pin.kinematics import project_configuration, residual_tolerance
+
+    m = models["meijaard2007"]
+    d = m.create_data()
+    for far in (1e3, 1e5):
+        q = complete_configuration(m, d, x_r=far, y_r=-far, theta_r=0.3, phi_r=0.1, delta=0.2)
+        r = np.max(np.abs(holonomic_residual(m, d, q)))
+        # 64 eps per metre of distance: 1.4e-11 m at 1 km
+        assert r <= residual_tolerance(m, q) < 1e-13 + 2e-14 * far
+        q2 = q.copy()
+        q2[m.idx["x_f"]] += 1e-7
+        assert np.max(np.abs(holonomic_residual(m, d, project_configuration(m, d, q2)))) <= residual_tolerance(m, q)

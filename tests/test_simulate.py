@@ -93,3 +93,16 @@ def test_saved_file_permissions_follow_umask(free_run, tmp_path):
     finally:
         os.umask(old)
     assert (f.stat().st_mode & 0o777) == 0o644
+
+
+@pytest.mark.slow
+def test_long_run_far_from_the_origin(models):
+    """150 s at 4.6 m/s carries the bicycle ~700 m away: projection and energy still hold."""
+    m = models["meijaard2007"]
+    v0 = np.array([0.5, -4.6 / 0.3, 0.0])
+    r = simulate(m, reference_configuration(m), v0, 150.0, dt_out=0.5)
+    assert r.status == "finished"
+    assert np.hypot(r.coord("x_r")[-1], r.coord("y_r")[-1]) > 500
+    E = r.energy
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) <= 1e-8
+    assert np.max(r.holonomic_residual) <= 1e-10

@@ -11,11 +11,13 @@ row (Eq. 17)::
 
 Eq. 17 as printed has no ``delta_ddot_d`` feed-forward term: that is the
 default (``feedforward=False``); with it the steer error obeys
-``e_ddot + K_d e_dot + K_p e = 0`` exactly, without it the steer lags the
-command.  The seed gives no ``K_p``, ``K_d``: the defaults put a
-critically damped double pole at -10 1/s, above the 1 Hz gait (2 pi rad/s),
-so the steer follows the command with a lag of about 2 x atan(2 pi / 10)
-= 64 degrees without feed-forward.
+``e_ddot + K_d e_dot + K_p e = 0`` exactly.  Without it the steer follows
+the command through ``H(s) = (K_d s + K_p) / (s^2 + K_d s + K_p)``.  The
+seed gives no ``K_p``, ``K_d``: the defaults put a critically damped double
+pole at -10 1/s, above the 1 Hz gait (2 pi rad/s); then ``|H(2 pi i)|``
+= 1.15 and ``arg H = -13 deg``: the steer swings about 15 % wider than
+``delta_a`` and a little late (visible in Fig. 7: peaks of 0.46 rad for
+``delta_a = 0.4``).
 """
 from __future__ import annotations
 
