@@ -128,6 +128,16 @@ def _wheel_visuals(prefix: str, radius: float) -> list:
     return out
 
 
+def _contact_chain(W: _Writer, s: str, prefix: str) -> None:
+    """The seed's chain x, y (prismatic), theta (yaw, +z), phi (roll, -x) at a contact point."""
+    links = ["ground", f"{prefix}_x", f"{prefix}_y", f"{prefix}_yaw", f"{prefix}_roll"]
+    joints = [(f"x_{s}", "prismatic", (1, 0, 0)), (f"y_{s}", "prismatic", (0, 1, 0)),
+              (f"theta_{s}", "revolute", (0, 0, 1)), (f"phi_{s}", "revolute", (-1, 0, 0))]
+    for (name, kind, axis), parent, child in zip(joints, links[:-1], links[1:]):
+        W.joint(name, kind, parent, child, axis=axis)
+        W.link(child)
+
+
 def urdf_string(params: BicycleParams) -> str:
     """URDF text of the bicycle described by ``params``.
 
@@ -159,14 +169,7 @@ def urdf_string(params: BicycleParams) -> str:
     W.link("ground")
 
     # ---- rear tree -------------------------------------------------------
-    W.joint("x_r", "prismatic", "ground", "rear_x", axis=(1, 0, 0))
-    W.link("rear_x")
-    W.joint("y_r", "prismatic", "rear_x", "rear_y", axis=(0, 1, 0))
-    W.link("rear_y")
-    W.joint("theta_r", "revolute", "rear_y", "rear_yaw", axis=(0, 0, 1))
-    W.link("rear_yaw")
-    W.joint("phi_r", "revolute", "rear_yaw", "rear_roll", axis=(-1, 0, 0))
-    W.link("rear_roll")
+    _contact_chain(W, "r", "rear")
     W.joint("psi_r", "revolute", "rear_roll", "rear_wheel", xyz=rear_axle, axis=(0, -1, 0))
     W.link("rear_wheel", params.rear_wheel.mass, (0, 0, 0), params.rear_wheel.inertia_matrix,
            _wheel_visuals("rear_wheel", Rr))
@@ -227,14 +230,7 @@ def urdf_string(params: BicycleParams) -> str:
         W.link("rider", ri.mass, com, ri.inertia_matrix, r_vis)
 
     # ---- front tree ------------------------------------------------------
-    W.joint("x_f", "prismatic", "ground", "front_x", axis=(1, 0, 0))
-    W.link("front_x")
-    W.joint("y_f", "prismatic", "front_x", "front_y", axis=(0, 1, 0))
-    W.link("front_y")
-    W.joint("theta_f", "revolute", "front_y", "front_yaw", axis=(0, 0, 1))
-    W.link("front_yaw")
-    W.joint("phi_f", "revolute", "front_yaw", "front_roll", axis=(-1, 0, 0))
-    W.link("front_roll")
+    _contact_chain(W, "f", "front")
     W.joint("front_hub_joint", "fixed", "front_roll", "front_hub", xyz=(0, 0, Rf))
     W.link("front_hub")
     W.joint("psi_f", "revolute", "front_roll", "front_wheel", xyz=(0, 0, Rf), axis=(0, -1, 0))

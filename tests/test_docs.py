@@ -61,3 +61,16 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     pytest.importorskip("meshcat")
     exec(compile(code, "README-example", "exec"), {"__name__": "readme"})
     assert (tmp_path / "run.npz").exists() and (tmp_path / "replay.html").exists()
+
+
+@pytest.mark.slow
+def test_full_reproduction_is_current(tmp_path):
+    """`bike-pin reproduce` regenerates docs/reproduction.md identically (all sections, ~1 min)."""
+    from bike_pin.replay import find_chromium
+    from bike_pin.reproduce import reproduce
+
+    if find_chromium() is None:
+        pytest.skip("the replay screenshot needs Chromium")
+    assert reproduce(tmp_path, quiet=True) == 0
+    assert (tmp_path / "reproduction.md").read_text() == (ROOT / "docs" / "reproduction.md").read_text(), \
+        "docs/reproduction.md is stale: run `make reproduce`"
