@@ -218,7 +218,20 @@ def section3_markdown(out_dir, params="seed") -> str:
     md.append(f"![open loop](fig3_open_loop.png)\n\nStable intervals on 0-10 m/s: "
               f"{_fmt_interval(res['open']['stable_intervals'])}. The smallest largest real part on the grid is "
               f"{mr.min():.3f} 1/s (at v = {GRID_OPEN[np.argmin(mr)]:.2f} m/s): the uncontrolled rider keeps "
-              "one eigenvalue in the right half plane, as the seed says.\n")
+              "one eigenvalue in the right half plane, as the seed says.")
+    # the bicycle's own modes: all but the largest eigenvalue (the rider's inverted pendulum)
+    from .linear import stable_intervals as _intervals
+
+    def second_re(v):
+        return float(np.sort(lin.eigenvalues(v, include_cyclic=False).real)[-2])
+
+    bike_iv = _intervals(second_re, GRID_OPEN)
+    md.append(f"Without that rider mode the other eigenvalues all have negative real parts for "
+              f"{_fmt_interval(bike_iv)} m/s (weave stable above, capsize unstable again above, by root "
+              "finding on the second-largest real part): the seed's \"two other eigenvalues have positive "
+              "real parts for all v except for a certain range\". Above it the capsize eigenvalue is small "
+              f"(largest real part of the bicycle modes at 10 m/s: {second_re(10.0):.3f} 1/s), the seed's "
+              "\"very small positive real part that can be easily controlled\".\n")
 
     md.append("### Fig. 4: IO linearization with outputs (phi_r, rho)\n")
     md.append(
