@@ -28,9 +28,13 @@ N_CALLS = 2000
 N_AGREEMENT = 100
 
 
-def median_us(fn, n_calls=N_CALLS, warmup=100) -> float:
-    for _ in range(warmup):
+def median_us(fn, n_calls=N_CALLS, warmup=100, warmup_s=0.5) -> float:
+    """Median time of one call [us] after ``warmup`` calls and at least ``warmup_s`` seconds of them."""
+    t_end = time.perf_counter() + warmup_s
+    i = 0
+    while i < warmup or time.perf_counter() < t_end:
         fn()
+        i += 1
     clock = time.perf_counter
     t = np.empty(n_calls)
     for i in range(n_calls):
@@ -176,6 +180,8 @@ def main() -> int:
     w = float(np.median(walls))
     out["simulate"]["propulsion/seed 20 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
                                                "realtime_factor": 20.0 / w}
+    if out["agreement"]:
+        out["agreement"]["max_rel_error"] = max(v["max_rel_error"] for v in out["agreement"].values())
     (HERE / "results.json").write_text(json.dumps(out, indent=2) + "\n")
     write_readme_table(out)
     print(json.dumps(out["rhs_us"], indent=1))
@@ -195,7 +201,7 @@ def readme_table(res: dict) -> str:
     for k, v in res["simulate"].items():
         lines.append(f"| {k} | {v['wall_s']:.3f} | {v['rhs_evaluations']} | {v['realtime_factor']:.1f} |")
     if res["agreement"]:
-        ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items())
+        ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items() if isinstance(v, dict))
         lines += ["", f"Pinocchio vs. sympy reference, accelerations at {N_AGREEMENT} random states, largest "
                       f"relative difference: {ag}."]
     for k, v in res.get("notes", {}).items():

@@ -22,24 +22,10 @@ from .model import build_model
 # ---------------------------------------------------------------------------
 # Values printed in the seed (transcribed; not results of this code)
 # ---------------------------------------------------------------------------
-#: Eq. 10 as printed, q = (phi_r, psi_r, delta, rho).  The printed M_L[0,2] =
-#: M_L[2,0] = -1.18547 is a transposition typo for -1.8547 (our computed
-#: value is -1.85467; the seed's own io-rho critical speeds need -1.85,
-#: see :func:`printed_linear_model`).
-SEED_M = np.array([[93.3121, 0, -1.18547, 44], [0, 6.0857, 0, 0], [-1.18547, 0, 0.2863, -0.4464],
-                   [44.000, 0, -0.4464, 30.0000]])
-SEED_M_PHI_DELTA_CORRECTED = -1.8547
-SEED_C1 = np.array([[0, 0, -26.2328, 0], [0, 0, 0, 0], [0.7292, 0, 1.4703, 0], [0, 0, -7.0686, 0]])
-SEED_K0 = np.array([[-588.1095, 0, 19.1697, -196.2], [0, 0, 0, 0], [19.1697, 0, -6.0620, 0],
-                    [-196.2, 0, 0, -196.2]])
-SEED_K2 = np.array([[0, 0, -55.3864, 0], [0, 0, 0, 0], [0, 0, 2.0528, 0], [0, 0, -18.6016, 0]])
-#: Critical speeds printed in Sec. 3.1.1 and 3.1.3 [m/s].
-SEED_VC_PHI_RHO = 0.5906
-SEED_VC1_RHO = 3.64
-SEED_VC2_RHO = 4.685
-#: Eq. 13 gain, state X_r = (phi_r_dot, delta_dot, rho_dot, phi_r, delta, rho).
-SEED_K = 100 * np.array([[-2.93, 0.09, -1.29, -7.40, 0.36, -2.70],
-                         [-55.00, 1.24, -24.02, -138.22, 4.09, -49.95]])
+from .seed_values import EQ10_C1 as SEED_C1, EQ10_K0 as SEED_K0, EQ10_K2 as SEED_K2, EQ10_M as SEED_M  # noqa: E402
+from .seed_values import EQ10_M_PHI_DELTA_CORRECTED as SEED_M_PHI_DELTA_CORRECTED  # noqa: E402
+from .seed_values import K_EQ13 as SEED_K, VC1_RHO as SEED_VC1_RHO, VC2_RHO as SEED_VC2_RHO  # noqa: E402
+from .seed_values import VC_PHI_RHO as SEED_VC_PHI_RHO  # noqa: E402
 
 #: Speed grids of the figures [m/s].
 GRID_OPEN = np.linspace(0.0, 10.0, 1001)

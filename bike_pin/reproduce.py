@@ -15,24 +15,9 @@ from typing import Callable, List, Tuple
 
 import numpy as np
 
-# ---- printed values --------------------------------------------------------
-#: The seed's Eq. 10 (rows/columns phi_r, psi_r, delta, rho).
-SEED_EQ10 = {
-    "M": [[93.3121, 0, -1.18547, 44], [0, 6.0857, 0, 0], [-1.18547, 0, 0.2863, -0.4464], [44.000, 0, -0.4464, 30.0000]],
-    "C1": [[0, 0, -26.2328, 0], [0, 0, 0, 0], [0.7292, 0, 1.4703, 0], [0, 0, -7.0686, 0]],
-    "K0": [[-588.1095, 0, 19.1697, -196.2], [0, 0, 0, 0], [19.1697, 0, -6.0620, 0], [-196.2, 0, 0, -196.2]],
-    "K2": [[0, 0, -55.3864, 0], [0, 0, 0, 0], [0, 0, 2.0528, 0], [0, 0, -18.6016, 0]],
-}
-#: Sec. 4.4 initial condition as printed (dependent coordinates).
-SEED_IC = {"gamma": 0.0, "x_f": 1.02, "y_f": 0.0075, "theta_f": -0.0949, "phi_f": -0.0316}
-#: Meijaard et al. 2007 benchmark (their signs: roll right, steer right), K0 without g.
-MEIJAARD = {
-    "M": [[80.81722, 2.31941332], [2.31941332, 0.29784188]],
-    "C1": [[0.0, 33.86641391], [-0.85035641, 1.68540397]],
-    "K0": [[-80.95, -2.59951685], [-2.59951685, -0.80329488]],
-    "K2": [[0.0, 76.5973459], [0.0, 2.65431524]],
-}
-MEIJAARD_WEAVE, MEIJAARD_CAPSIZE = 4.292382, 6.024262
+from .seed_values import EQ10, INITIAL_DEPENDENT as SEED_IC, MEIJAARD, MEIJAARD_CAPSIZE, MEIJAARD_WEAVE
+
+SEED_EQ10 = {k: v.tolist() for k, v in EQ10.items()}
 NAMES = ("phi_r", "psi_r", "delta", "rho")
 
 
@@ -274,6 +259,7 @@ def section_section4(out_dir: Path, progress, facts: dict) -> str:
     model = build_model("seed")
     q = complete_configuration(model, model.create_data(), delta=0.1, psi_r=-1e-4)
     ic = ["| coordinate | printed | solved | difference |", "|---|---|---|---|"]
+    facts["ic"] = {n: float(q[model.idx[n]]) for n in SEED_IC}
     for n, pv in SEED_IC.items():
         cv = q[model.idx[n]]
         ic.append(f"| {n} | {pv} | {cv:.6f} | {cv - pv:+.2e} |")
@@ -417,6 +403,69 @@ def section_section5(out_dir: Path, progress) -> str:
     ])
 
 
+def _is_number(x) -> bool:
+    try:
+        float(x)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+def section_summary(facts: dict) -> str:
+    """One table of every number the seed prints: printed, computed, relative difference, cause."""
+    from .analysis import critical_speeds
+    from .control.pole_placement import design_pole_placement, feedback_system
+    from .linear import linearize
+    from .model import build_model
+    from .seed_values import K_EQ13, POLES, SWITCH_SPEED_APPROX, VC1_RHO, VC2_RHO, VC_PHI_RHO
+
+    from .report_control import printed_linear_model
+
+    lin = linearize(build_model("seed"))
+    cs = critical_speeds(lin)
+    cs_pr = critical_speeds(printed_linear_model())  # the seed's matrices, M[phi,delta] corrected
+    K = design_pole_placement(lin, POLES)
+    A, B, _ = feedback_system(lin)
+    poles_seed_K = np.linalg.eigvals(A - B @ K_EQ13)
+    pole_dev = max(min(abs(p - r) for p in poles_seed_K) for r in POLES)
+    k_rel = float(np.max(np.abs(K - K_EQ13) / np.abs(K_EQ13)))
+
+    def row(name, printed, computed, cause):
+        num = float(computed) if isinstance(computed, (float, str)) and _is_number(computed) else None
+        rel = abs(num - printed) / abs(printed) if isinstance(printed, float) and num is not None else None
+        rel_s = "—" if rel is None else f"{rel:.1e}"
+        return f"| {name} | {printed} | {_fmt(computed, 8) if isinstance(computed, float) else computed} | " \
+               f"{rel_s} | {cause} |"
+
+    rows = [
+        row("Eq. 10 (24 non-zero entries)", "matrices", f"{facts['eq10_agree']} agree, {facts['eq10_differ']} differ",
+            "M[phi,delta] misprinted (-1.18547 for -1.8547); C1[phi,delta], C1[delta,phi], K2[phi,delta] carry "
+            "S_T = S_R - S_F instead of S_R + S_F (section *Linear model*)"),
+        row("v_c, io-phi-rho [m/s]", VC_PHI_RHO, cs["io-phi-rho"]["v_c"],
+            f"our K2[phi,delta]; the seed's own matrices give {cs_pr['io-phi-rho']['v_c']:.4f}, so "
+            f"{VC_PHI_RHO} follows from neither (section *3*)"),
+        row("v_c1, io-rho [m/s]", VC1_RHO, cs["io-rho"]["v_c1"],
+            f"the seed's C1/K2 entries (its matrices give {cs_pr['io-rho']['v_c1']:.4f})"),
+        row("v_c2, io-rho [m/s]", VC2_RHO, cs["io-rho"]["v_c2"],
+            f"the seed's C1/K2 entries (its matrices give {cs_pr['io-rho']['v_c2']:.4f})"),
+        row("Eq. 13 gain K (12 entries)", "matrix", f"largest entry difference {100 * k_rel:.1f} %",
+            "two-input pole placement is not unique; the printed, rounded K places its poles only to "
+            f"{pole_dev:.2f} 1/s (section *3.2*)"),
+        row("Sec. 4.4 x_f, gamma", "w, 0", f"{facts['ic']['x_f']:.6f}, {facts['ic']['gamma']:.2e}",
+            "printed as the upright values; solved here from the constraints"),
+        row("Sec. 4.4 y_f, theta_f, phi_f", "0.0075, -0.0949, -0.0316",
+            f"{facts['ic']['y_f']:.4f}, {facts['ic']['theta_f']:.4f}, {facts['ic']['phi_f']:.4f}",
+            "agree to the printed digits"),
+        row("speed after 12 s of steering [m/s]", f"> v_c (about {SWITCH_SPEED_APPROX})", facts["speed_at_switch"],
+            "the seed prints no value; ours is above its and our v_c (section *4*)"),
+        row("Meijaard weave speed [m/s]", MEIJAARD_WEAVE, facts["weave"], "agrees to the published digits"),
+        row("Meijaard capsize speed [m/s]", MEIJAARD_CAPSIZE, facts["capsize"], "agrees to the published digits"),
+    ]
+    return "\n".join(["## Summary: printed against computed", "",
+                      "| quantity | printed | computed | rel. diff | cause |", "|---|---|---|---|---|",
+                      *rows, ""])
+
+
 def fast_sections() -> List[str]:
     """The sections a test regenerates (seconds, no long simulations)."""
     facts: dict = {}
@@ -537,6 +586,7 @@ def reproduce(out_dir="docs", quiet: bool = False, readme=None) -> int:
     progress("Section 3 controllers")
     parts.append(section_section4(out, progress, facts))
     parts.append(section_section5(out, progress))
+    parts.insert(1, section_summary(facts))
     text = "\n".join(parts)
     from .simulate import atomic_write
 

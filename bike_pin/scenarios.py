@@ -83,8 +83,8 @@ def _opt(opts: dict, name: str, fallback=None):
 
 
 def _max_abs(result: SimulationResult) -> Dict[str, float]:
-    return {n: float(np.max(np.abs(result.q[:, i]))) for i, n in enumerate(result.q_names)
-            if n in ("phi_r", "delta", "rho", "gamma", "phi_f")}
+    """Largest ``|q_i|`` over the run, per coordinate [m or rad]."""
+    return {n: float(np.max(np.abs(result.q[:, i]))) for i, n in enumerate(result.q_names)}
 
 
 def summarize(result: SimulationResult, scenario: str, model: BicycleModel) -> dict:
