@@ -189,11 +189,9 @@ def _resample(result, fps: float, speed: float):
 
 
 def _load_model(result):
-    from .model import build_model
-
     params = (result.meta or {}).get("params", "seed")
     try:
-        return build_model(params)
+        return result.build_model()
     except Exception as exc:
         raise ValueError(f"cannot rebuild the model of this run (params={params!r}): {exc}") from exc
 

@@ -154,6 +154,20 @@ class SimulationResult:
         """Time series of an independent speed by name, shape (N,)."""
         return self.v[:, self.v_names.index(name)]
 
+    def build_model(self):
+        """Rebuild the :class:`~bike_pin.model.BicycleModel` of this run.
+
+        From the full parameter set stored in ``meta["params_set"]`` (every
+        run records it), else from the preset named by ``meta["params"]``.
+        """
+        from .model import build_model
+        from .params import params_from_dict
+
+        meta = self.meta or {}
+        if "params_set" in meta:
+            return build_model(params_from_dict(meta["params_set"]))
+        return build_model(meta.get("params", "seed"))
+
     def save(self, path) -> None:
         """Write an ``.npz`` file atomically (temporary file, then rename)."""
         arrays = dict(
@@ -398,8 +412,17 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
         success=(status == "finished"), t_event=t_event, rhs_evaluations=nfev,
         wall_time_s=time.perf_counter() - wall0, segments=seg_log,
         q_names=model.q_names, v_names=model.v_names, tau_names=model.tau_names,
-        meta=dict(meta or {}),
+        meta={"params": model.params.name, **(meta or {}), "params_set": _jsonable(model.params.to_dict())},
     )
+
+
+def _jsonable(d):
+    """Tuples -> lists, recursively (JSON round trip of a parameter dict)."""
+    if isinstance(d, dict):
+        return {k: _jsonable(v) for k, v in d.items()}
+    if isinstance(d, (tuple, list)):
+        return [_jsonable(v) for v in d]
+    return d
 
 
 def _collect(model: BicycleModel, ts, ys, laws) -> dict:

@@ -106,3 +106,17 @@ def test_long_run_far_from_the_origin(models):
     E = r.energy
     assert np.max(np.abs(E - E[0])) / abs(E[0]) <= 1e-8
     assert np.max(r.holonomic_residual) <= 1e-10
+
+
+def test_run_from_a_parameter_file_rebuilds_its_model(models, tmp_path):
+    """A saved run carries its full parameter set: replay and analysis need no preset name."""
+    from bike_pin.model import build_model
+    from bike_pin.params import dump_params_toml, get_preset, load_params
+
+    f = tmp_path / "heavy.toml"
+    f.write_text(dump_params_toml(get_preset("meijaard2007")).replace("mass = 85.0", "mass = 95.0"))
+    m = build_model(str(f))
+    r = simulate(m, reference_configuration(m), np.array([0.1, -15.0, 0.0]), 0.5)
+    r.save(tmp_path / "r.npz")
+    back = SimulationResult.load(tmp_path / "r.npz").build_model()
+    assert back.params == load_params(f) and back.params.total_mass == pytest.approx(104.0)
