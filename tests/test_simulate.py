@@ -120,3 +120,16 @@ def test_run_from_a_parameter_file_rebuilds_its_model(models, tmp_path):
     r.save(tmp_path / "r.npz")
     back = SimulationResult.load(tmp_path / "r.npz").build_model()
     assert back.params == load_params(f) and back.params.total_mass == pytest.approx(104.0)
+
+
+def test_unforced_seed_with_rider_conserves_energy(models):
+    """With the leaning rider unactuated (it topples slowly): energy is still conserved."""
+    m = models["seed"]
+    q0 = complete_configuration(m, m.create_data(), phi_r=0.02, delta=0.05, rho=-0.03)
+    v0 = np.array([0.1, -5.0 / 0.3, 0.2, -0.1])
+    r = simulate(m, q0, v0, 1.5, rtol=1e-10, atol=1e-12)
+    assert r.status == "finished"
+    assert np.max(np.abs(r.coord("rho"))) > 0.05  # the rider really moves
+    E = r.energy
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) <= 1e-9
+    assert np.max(np.abs(r.work)) == 0.0
