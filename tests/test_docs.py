@@ -8,20 +8,33 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
+#: Numbers at round-off level (|x| < 1e-8 in scientific notation: residuals, agreement of two
+#: routes) depend on the machine's BLAS kernels, not on the physics; compared as a class.
+_ROUNDOFF = re.compile(r"[+-]?\d(\.\d+)?e-(0[89]|[1-9]\d)")
+
+
+def normalized(text: str) -> str:
+    return _ROUNDOFF.sub("<round-off>", text)
+
 
 def test_fast_sections_of_reproduction_are_current():
     from bike_pin.reproduce import fast_sections
 
-    doc = (ROOT / "docs" / "reproduction.md").read_text()
+    doc = normalized((ROOT / "docs" / "reproduction.md").read_text())
     for section in fast_sections():
         title = section.splitlines()[0]
-        assert section in doc, f"docs/reproduction.md is stale in '{title}': run `make reproduce`"
+        assert normalized(section) in doc, f"docs/reproduction.md is stale in '{title}': run `make reproduce`"
 
 
 def test_docs_figures_exist():
     doc = (ROOT / "docs" / "reproduction.md").read_text()
     for fig in re.findall(r"\]\(([^)]+\.png)\)", doc):
         assert (ROOT / "docs" / fig).exists(), fig
+
+
+def test_normalization_keeps_physics_numbers():
+    assert normalized("drift 1.2e-12, speed 4.2923825, gain 5.6e-05, 3e-09") == \
+        "drift <round-off>, speed 4.2923825, gain 5.6e-05, <round-off>"
 
 
 def test_readme_generated_blocks_filled():
@@ -72,5 +85,6 @@ def test_full_reproduction_is_current(tmp_path):
     if find_chromium() is None:
         pytest.skip("the replay screenshot needs Chromium")
     assert reproduce(tmp_path, quiet=True) == 0
-    assert (tmp_path / "reproduction.md").read_text() == (ROOT / "docs" / "reproduction.md").read_text(), \
+    new = normalized((tmp_path / "reproduction.md").read_text())
+    assert new == normalized((ROOT / "docs" / "reproduction.md").read_text()), \
         "docs/reproduction.md is stale: run `make reproduce`"
