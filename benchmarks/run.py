@@ -28,20 +28,32 @@ N_CALLS = 2000
 N_AGREEMENT = 100
 
 
-def median_us(fn, n_calls=N_CALLS, warmup=100, warmup_s=0.5) -> float:
-    """Median time of one call [us] after ``warmup`` calls and at least ``warmup_s`` seconds of them."""
+#: Timing blocks per measurement: the virtual machine's host adds slow phases
+#: (the same code measures 1.6x slower for seconds at a time), so each block
+#: gives a median and the fastest block is reported, as timeit recommends.
+N_BLOCKS = 5
+BLOCKS: dict = {}
+
+
+def median_us(fn, n_calls=N_CALLS, warmup=100, warmup_s=0.5, blocks=N_BLOCKS, key=None) -> float:
+    """Per-call time [us]: the smallest of ``blocks`` medians of ``n_calls`` calls, after warm-up."""
     t_end = time.perf_counter() + warmup_s
     i = 0
     while i < warmup or time.perf_counter() < t_end:
         fn()
         i += 1
     clock = time.perf_counter
-    t = np.empty(n_calls)
-    for i in range(n_calls):
-        t0 = clock()
-        fn()
-        t[i] = clock() - t0
-    return float(np.median(t) * 1e6)
+    meds = []
+    for _ in range(blocks):
+        t = np.empty(n_calls)
+        for i in range(n_calls):
+            t0 = clock()
+            fn()
+            t[i] = clock() - t0
+        meds.append(float(np.median(t) * 1e6))
+    if key is not None:
+        BLOCKS[key] = meds
+    return min(meds)
 
 
 def machine() -> dict:
@@ -92,13 +104,15 @@ def main() -> int:
         m = build_model(preset)
         d = m.create_data()
         q, v, tau = state(m, d, rng)
-        out["rhs_us"][f"pinocchio/{preset}"] = median_us(lambda: forward_dynamics(m, d, q, v, tau))
+        out["rhs_us"][f"pinocchio/{preset}"] = median_us(lambda: forward_dynamics(m, d, q, v, tau),
+                                                         key=f"pinocchio/{preset}")
         print(f"pinocchio {preset}: {out['rhs_us'][f'pinocchio/{preset}']:.1f} us", file=sys.stderr)
         try:
             from bike_pin.reference import ReferenceModel
 
             ref = ReferenceModel(m.params)
-            out["rhs_us"][f"sympy-lambdify/{preset}"] = median_us(lambda: ref.accelerations(q, v, tau))
+            out["rhs_us"][f"sympy-lambdify/{preset}"] = median_us(lambda: ref.accelerations(q, v, tau),
+                                                                   key=f"sympy-lambdify/{preset}")
             worst = 0.0
             for _ in range(N_AGREEMENT):
                 qs, vs, ts = state(m, d, rng)
@@ -180,6 +194,7 @@ def main() -> int:
     w = float(np.median(walls))
     out["simulate"]["propulsion/seed 20 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
                                                "realtime_factor": 20.0 / w}
+    out["rhs_us_block_medians"] = BLOCKS
     if out["agreement"]:
         out["agreement"]["max_rel_error"] = max(v["max_rel_error"] for v in out["agreement"].values())
     (HERE / "results.json").write_text(json.dumps(out, indent=2) + "\n")
@@ -192,8 +207,9 @@ def main() -> int:
 def readme_table(res: dict) -> str:
     m = res["machine"]
     lines = [f"Measured by `make bench` on {m['cores']} cores, {m['processor']}, Python {m['python']}, "
-             f"numpy {m['numpy']}, pin {m['pin']}, sympy {m['sympy']} (medians of {N_CALLS} calls after warm-up; "
-             "`benchmarks/results.json`).", "",
+             f"numpy {m['numpy']}, pin {m['pin']}, sympy {m['sympy']} (per call: the fastest of {N_BLOCKS} medians "
+             f"of {N_CALLS} calls each, after warm-up; runs: median of 3; `benchmarks/results.json`, which also "
+             "keeps every block's median).", "",
              "| reduced dynamics, one call | median [us] |", "|---|---|"]
     for k, v in res["rhs_us"].items():
         lines.append(f"| {k} | {v:.1f} |")

@@ -56,11 +56,12 @@ def _fill_A_pin(model: BicycleModel, data: BicycleData, qp: np.ndarray = None) -
     # the fast path keeps its own buffer: its rolling rows have fixed sparsity
     A = data.A_fast if qp is not None else data.A_pin
     JR = pin.getFrameJacobian(pm, pd, f["front_axle_R"], LWA)
-    JF = pin.getFrameJacobian(pm, pd, f["front_roll"], LWA)  # non-spinning: psi_f drops out
+    # the hub is fixed on the front roll link (non-spinning: psi_f drops out), so its
+    # angular rows are those of the roll link
     JH = pin.getFrameJacobian(pm, pd, f["front_hub"], LWA)
     RR = pd.oMf[f["front_axle_R"]].rotation
     A[0:3] = JR[:3] - JH[:3]
-    A[3:5] = RR[:, ::2].T @ (JR[3:] - JF[3:])
+    A[3:5] = RR[:, ::2].T @ (JR[3:] - JH[3:])
     if qp is not None:
         (_, _, ith, ipsi), (_, _, jth, jpsi) = model.roll_cols
         Rr, Rf = p.rear_wheel.radius, p.front_wheel.radius
@@ -163,15 +164,14 @@ def _drift_from_data(model: BicycleModel, data: BicycleData, qp: np.ndarray = No
     vel = pin.getFrameVelocity
     acc = pin.getFrameClassicalAcceleration
     aR = acc(pm, pd, f["front_axle_R"], LWA)
-    aF = acc(pm, pd, f["front_roll"], LWA)
+    aH = acc(pm, pd, f["front_hub"], LWA)  # angular part: that of the front roll link
     wR = vel(pm, pd, f["front_axle_R"], LWA).angular
-    wF = vel(pm, pd, f["front_roll"], LWA).angular
-    aH = acc(pm, pd, f["front_hub"], LWA).linear
+    wF = vel(pm, pd, f["front_hub"], LWA).angular
     RR = pd.oMf[f["front_axle_R"]].rotation
     out = np.empty(9)
-    out[0:3] = aR.linear - aH
+    out[0:3] = aR.linear - aH.linear
     # omega_R x (omega_R - omega_F) = omega_F x omega_R
-    out[3:5] = RR[:, ::2].T @ ((aR.angular - aF.angular) - _cross(wF, wR))
+    out[3:5] = RR[:, ::2].T @ ((aR.angular - aH.angular) - _cross(wF, wR))
     if qp is not None:
         (_, _, ith, ipsi), (_, _, jth, jpsi) = model.roll_cols
         w = p.rear_wheel.radius * vp[ipsi] * vp[ith]
