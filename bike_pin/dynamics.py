@@ -22,14 +22,9 @@ import pinocchio as pin
 
 from .kinematics import update_kinematics
 from .model import BicycleData, BicycleModel, ModelError
-from scipy.linalg.lapack import dgesv, dposv
+from scipy.linalg.lapack import dposv
 
-from .nullspace import SingularConstraintError, _drift_from_data, _fill_A_pin, constraint_matrix, null_space
-
-
-#: The fast path calls A_k singular when an entry of A_k^{-1} [A_d | I]
-#: exceeds this (A has entries of order one: lengths of ~1 m, unit rows).
-SINGULAR_INVERSE = 1e12
+from .nullspace import _drift_from_data, _fill_A_pin, constraint_matrix, null_space, solve_k
 
 
 class ReducedTerms:
@@ -59,7 +54,7 @@ class ReducedTerms:
     """
 
     __slots__ = ("model", "q", "v", "qdot", "M_tilde", "bias_tilde", "B_tilde", "_A_pin", "_G_pin",
-                 "_c_pin", "_M_pin", "_h_pin", "_drift", "_qp", "_N_tilde")
+                 "_c_pin", "_M_pin", "_h_pin", "_drift", "_qp", "_N_tilde", "_EF")
 
     def __init__(self, model, q, v, qp, vp, A_pin, G_pin, c_pin, M_pin, h_pin, drift, M_tilde, bias_tilde,
                  B_tilde):
@@ -70,6 +65,7 @@ class ReducedTerms:
         self.M_tilde, self.bias_tilde, self.B_tilde = M_tilde, bias_tilde, B_tilde
         self.qdot = vp[model.pin_pos]
         self._N_tilde = None
+        self._EF = None
 
     # seed-ordered views, computed on demand (not needed by the integrator)
     @property
@@ -109,20 +105,31 @@ class ReducedTerms:
     def C_tilde(self) -> np.ndarray:
         return self.bias_tilde - self.N_tilde
 
-    def accelerations(self, tau: np.ndarray) -> np.ndarray:
-        """``v_dot`` for inputs ``tau``, shape (n_speeds,)."""
-        _, x, info = dposv(self.M_tilde, self.B_tilde @ tau - self.bias_tilde)
+    def _solve(self, rhs: np.ndarray) -> np.ndarray:
+        _, x, info = dposv(self.M_tilde, rhs)
         if info != 0:
             raise ModelError(f"reduced mass matrix is not positive definite (LAPACK info {info})")
         return x
 
+    def accelerations(self, tau: np.ndarray) -> np.ndarray:
+        """``v_dot`` for inputs ``tau``, shape (n_speeds,).
+
+        Reuses ``(E, F)`` when a controller has asked for them at this state.
+        """
+        if self._EF is not None:
+            E, F = self._EF
+            return E + F @ tau
+        return self._solve(self.B_tilde @ tau - self.bias_tilde)
+
     def affine(self):
         """``(E, F)`` with ``v_dot = E + F tau`` (Eq. 11, 15), shapes (n_speeds,), (n_speeds, n_tau)."""
-        rhs = np.empty((self.M_tilde.shape[0], 1 + self.B_tilde.shape[1]))
-        rhs[:, 0] = -self.bias_tilde
-        rhs[:, 1:] = self.B_tilde
-        sol = np.linalg.solve(self.M_tilde, rhs)
-        return sol[:, 0], sol[:, 1:]
+        if self._EF is None:
+            rhs = np.empty((self.M_tilde.shape[0], 1 + self.B_tilde.shape[1]))
+            rhs[:, 0] = -self.bias_tilde
+            rhs[:, 1:] = self.B_tilde
+            sol = self._solve(rhs)
+            self._EF = (sol[:, 0], sol[:, 1:])
+        return self._EF
 
 
 def _check_state(model: BicycleModel, q, v, tau=None):
@@ -173,15 +180,7 @@ def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.n
     Ak = A[:, model.k_pin]
     rhs = data.rhs_k
     rhs[:, :n] = A[:, model.d_pin]
-    lu, _, X, info = dgesv(Ak, rhs)
-    # X = A_k^{-1} [A_d | I]: its size is the symptom of a singular A_k (the
-    # rows of A have unit-order entries, so |A_k^{-1}| ~ condition number)
-    big = np.abs(X).max()
-    if info != 0 or not big < SINGULAR_INVERSE:
-        raise SingularConstraintError(
-            f"A_k is singular (|A_k^-1| = {big:.3e}, LAPACK info {info}): the speeds "
-            f"{model.v_names} do not parametrize the admissible motions at this configuration"
-        )
+    X = solve_k(model, Ak, rhs)  # A_k^{-1} [A_d | I]
     G = data.G_pin.copy()
     G[model.k_pin] = -X[:, :n]
     Ak_inv = X[:, n:]

@@ -26,15 +26,15 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dgesv
 
 from .kinematics import LWA, _cross
 from .model import BicycleData, BicycleModel, ModelError
 
-#: A_k is called singular when |det A_k| / prod(row norms) (Hadamard's
-#: ratio, 1 for orthogonal rows, 0 for dependent ones) falls below this;
-#: the fast path of the dynamics uses the same bound on the ratio of the
-#: smallest to the largest pivot of its LU factors.
-SINGULAR_RATIO = 1e-12
+#: A_k is called singular when an entry of A_k^{-1} [A_d | I] exceeds this
+#: (the rows of A have entries of order one: lengths of ~1 m, unit rows, so
+#: |A_k^{-1}| measures the condition number).
+SINGULAR_INVERSE = 1e12
 
 
 class SingularConstraintError(ModelError):
@@ -99,6 +99,25 @@ def constraint_matrix(model: BicycleModel, data: BicycleData, q: np.ndarray = No
     return _fill_A_pin(model, data)[:, model.pin_pos].copy()
 
 
+def solve_k(model: BicycleModel, Ak: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``A_k^{-1} rhs`` (LAPACK ``dgesv``), shape of ``rhs``.
+
+    Raises
+    ------
+    SingularConstraintError
+        If ``A_k`` is singular: LAPACK finds a zero pivot, or the solution of
+        ``[A_d | I]`` has an entry above :data:`SINGULAR_INVERSE`.
+    """
+    _, _, X, info = dgesv(Ak, rhs)
+    big = np.abs(X).max()
+    if info != 0 or not big < SINGULAR_INVERSE:
+        raise SingularConstraintError(
+            f"A_k is singular (|A_k^-1 [A_d | I]| = {big:.3e}, LAPACK info {info}): the speeds "
+            f"{model.v_names} do not parametrize the admissible motions at this configuration"
+        )
+    return X
+
+
 def null_space(model: BicycleModel, A: np.ndarray) -> np.ndarray:
     """``Gamma`` with ``q_dot = Gamma q_dot_d`` (Eq. 4), shape (nq, n_speeds).
 
@@ -107,19 +126,13 @@ def null_space(model: BicycleModel, A: np.ndarray) -> np.ndarray:
     Raises
     ------
     SingularConstraintError
-        If ``A_k`` is singular (Hadamard ratio below :data:`SINGULAR_RATIO`).
+        If ``A_k`` is singular (see :func:`solve_k`).
     """
-    Ak = A[:, model.idx_k]
-    Ad = A[:, model.idx_d]
-    ratio = abs(np.linalg.det(Ak)) / max(float(np.prod(np.linalg.norm(Ak, axis=1))), 1e-300)
-    if not ratio > SINGULAR_RATIO:
-        raise SingularConstraintError(
-            f"A_k is singular (Hadamard ratio {ratio:.3e} < {SINGULAR_RATIO:.0e}): the speeds "
-            f"{model.v_names} do not parametrize the admissible motions at this configuration"
-        )
-    G = np.zeros((model.nq, model.n_speeds))
-    G[model.idx_k] = -np.linalg.solve(Ak, Ad)
-    G[model.idx_d] = np.eye(model.n_speeds)
+    n = model.n_speeds
+    X = solve_k(model, A[:, model.idx_k], np.hstack([A[:, model.idx_d], np.eye(9)]))
+    G = np.zeros((model.nq, n))
+    G[model.idx_k] = -X[:, :n]
+    G[model.idx_d] = np.eye(n)
     return G
 
 

@@ -94,7 +94,7 @@ def run_propulsion(params=None, progress=None, **opts):
     return res, _finish(model, res, "propulsion", opts, K)
 
 
-def _path_run(model, opts, scenario, reference, default_duration):
+def _path_run(model, opts, scenario, reference, default_duration, progress=None):
     q0, v0 = _initial_state(model, opts)
     segs, K = _propulsion_segments(model, opts)
     track = float(_opt(opts, "track_time"))
@@ -104,8 +104,7 @@ def _path_run(model, opts, scenario, reference, default_duration):
     segs.append(Segment(track, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
     segs.append(Segment(duration, make_io_law(model, "io-phi-rho", reference=reference), scenario))
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
-                   meta={"scenario": scenario, "params": model.params.name}, progress=None
-                   if opts.get("_progress") is None else opts["_progress"])
+                   meta={"scenario": scenario, "params": model.params.name}, progress=progress)
     return res, K
 
 
@@ -154,8 +153,7 @@ def run_circle(params=None, progress=None, **opts):
         def reference(t, q, v):
             return np.array([_roll_for_yaw_rate(model, omega, -R * v[ip]), 0.0])
 
-    opts["_progress"] = progress
-    res, K = _path_run(model, opts, "circle", reference, 40.0)
+    res, K = _path_run(model, opts, "circle", reference, 40.0, progress)
     s = _finish(model, res, "circle", opts, K)
     track = float(_opt(opts, "track_time"))
     V = -R * res.speed("psi_r")
@@ -191,8 +189,7 @@ def run_lane_change(params=None, progress=None, **opts):
     opts.setdefault("track_time", None)
     if opts.get("track_time") is None:
         opts["track_time"] = 15.0
-    opts["_progress"] = progress
-    res, K = _path_run(model, opts, "lane-change", reference, 40.0)
+    res, K = _path_run(model, opts, "lane-change", reference, 40.0, progress)
     s = _finish(model, res, "lane-change", opts, K)
     s["y_d"] = y_d
     s["final_y_error"] = float(res.coord("y_r")[-1] - y_d)

@@ -103,7 +103,7 @@ def _cause(key, i, j, pv, cv, extra) -> Tuple[str, str]:
     return "differs", "unexplained"
 
 
-def section_linear_model(facts: dict) -> Tuple[str, dict]:
+def section_linear_model(facts: dict) -> str:
     from .linear import linearize
     from .model import build_model
 
@@ -168,7 +168,7 @@ def section_linear_model(facts: dict) -> Tuple[str, dict]:
         "`+v` as stated (we implement the stated `z_ddot = v`).",
         "",
     ])
-    return text, {"dS": dS}
+    return text
 
 
 def section_meijaard(facts: dict) -> str:
@@ -469,7 +469,7 @@ def section_summary(facts: dict) -> str:
 def fast_sections() -> List[str]:
     """The sections a test regenerates (seconds, no long simulations)."""
     facts: dict = {}
-    return [section_front_frame_sign(), section_linear_model(facts)[0], section_meijaard(facts)]
+    return [section_front_frame_sign(), section_linear_model(facts), section_meijaard(facts)]
 
 
 def section_cross_checks(facts: dict) -> str:
@@ -576,7 +576,7 @@ def reproduce(out_dir="docs", quiet: bool = False, readme=None) -> int:
     facts: dict = {}  # numbers gathered on the way, for the README's table
     parts = [section_intro()]
     parts.append(section_front_frame_sign())
-    parts.append(section_linear_model(facts)[0])
+    parts.append(section_linear_model(facts))
     progress("linear model")
     parts.append(section_meijaard(facts))
     progress("Meijaard validation")

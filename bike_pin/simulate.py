@@ -27,7 +27,7 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from .dynamics import energy, reduced_terms
-from .kinematics import holonomic_residual, project_configuration, residual_tolerance
+from .kinematics import holonomic_residual, project_configuration
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
 
@@ -238,14 +238,11 @@ class _Rhs:
         self.n = n
 
     def project(self, y):
-        m = self.model
         q = y[: self.n]
-        r = holonomic_residual(m, self.data, q)
-        if np.max(np.abs(r)) > residual_tolerance(m, q, PROJECTION_TOL):
-            qp = project_configuration(m, self.data, q)
-            self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
-            q = qp
-        return q, y[self.n:self.n + self.model.n_speeds]
+        # returns at once (one residual evaluation) when q is already admissible
+        qp = project_configuration(self.model, self.data, q, tol=PROJECTION_TOL)
+        self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
+        return qp, y[self.n:self.n + self.model.n_speeds]
 
     def state(self, t, y):
         m = self.model

@@ -70,7 +70,9 @@ def test_body_validation():
 
 def test_triangle_inequality_warns_only():
     with pytest.warns(InertiaWarning, match="triangle inequality"):
-        Rider(40.0, (0.3, 0, 1.2), ((20, 0, 0), (0, 0, 0), (0, 0, 0)), (0.3, 0, 0.7))
+        r = Rider(40.0, (0.3, 0, 1.2), ((20, 0, 0), (0, 0, 0), (0, 0, 0)), (0.3, 0, 0.7))
+    # accepted as given, not rejected
+    np.testing.assert_array_equal(r.inertia_matrix, np.diag([20.0, 0.0, 0.0]))
 
 
 def test_frozen():
