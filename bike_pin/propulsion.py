@@ -27,7 +27,7 @@ from .control import SteeringGaitLaw, design_pole_placement, make_io_law
 from .kinematics import complete_configuration
 from .linear import linearize
 from .model import build_model
-from .scenarios import ScenarioError, _max_abs, _opt, summarize
+from .scenarios import DEFAULT_PARAMS, ScenarioError, _max_abs, _opt, finalize_summary, resolve_options, summarize
 from .simulate import Segment, simulate
 
 #: Eq. 20 gains.  Small-angle lateral error dynamics: e'' + V K_d e' + V K_p e = 0,
@@ -67,7 +67,7 @@ def _speed(model, v):
 
 
 def _finish(model, res, scenario, opts, K):
-    s = summarize(res, scenario, model)
+    s = summarize(res, scenario, model, settings=opts)
     V = -model.params.rear_wheel.radius * res.speed("psi_r")
     sw = float(_opt(opts, "switch_time"))
     k = int(np.searchsorted(res.t, sw - 1e-9))
@@ -75,14 +75,13 @@ def _finish(model, res, scenario, opts, K):
     s["final_speed"] = float(V[-1])
     s["max_abs"] = _max_abs(res)
     s["pole_placement_gain"] = K.tolist()
-    s["settings"] = {o: _opt(opts, o) for o in ("amplitude", "frequency", "switch_time", "steer_kp",
-                                                  "steer_kd", "feedforward", "initial_steer", "roll_rate")}
     return s
 
 
 def run_propulsion(params=None, progress=None, **opts):
     """Sec. 4.4: gait for ``switch_time`` s, then ``io-phi-rho``; ``duration`` s in all (default 20)."""
-    model = build_model(params if params is not None else "seed")
+    opts = resolve_options("propulsion", opts)
+    model = build_model(params if params is not None else DEFAULT_PARAMS["propulsion"])
     q0, v0 = _initial_state(model, opts)
     segs, K = _propulsion_segments(model, opts)
     duration = float(_opt(opts, "duration", 20.0))
@@ -91,7 +90,7 @@ def run_propulsion(params=None, progress=None, **opts):
     segs.append(Segment(duration, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
                    progress=progress, meta={"scenario": "propulsion", "params": model.params.name})
-    return res, _finish(model, res, "propulsion", opts, K)
+    return res, finalize_summary(_finish(model, res, "propulsion", opts, K), res)
 
 
 def _path_run(model, opts, scenario, reference, default_duration, progress=None):
@@ -137,7 +136,8 @@ def fit_circle(x: np.ndarray, y: np.ndarray):
 
 def run_circle(params=None, progress=None, **opts):
     """Sec. 5, Fig. 8: after propulsion, hold the roll of Eq. 19 for yaw rate ``yaw_rate``."""
-    model = build_model(params if params is not None else "seed")
+    opts = resolve_options("circle", opts)
+    model = build_model(params if params is not None else DEFAULT_PARAMS["circle"])
     omega = float(_opt(opts, "yaw_rate"))
     if omega == 0:
         raise ScenarioError("--yaw-rate must be non-zero")
@@ -169,12 +169,13 @@ def run_circle(params=None, progress=None, **opts):
     s["yaw_rate_desired"] = omega
     s["roll_law"] = _roll_law(model, opts)
     s["mass_centre_height"] = float(model.params.total_com[2])
-    return res, s
+    return res, finalize_summary(s, res)
 
 
 def run_lane_change(params=None, progress=None, **opts):
     """Sec. 5, Fig. 9: from ``track_time`` converge on ``y = y_d`` by Eq. 19-20."""
-    model = build_model(params if params is not None else "seed")
+    opts = resolve_options("lane-change", opts)
+    model = build_model(params if params is not None else DEFAULT_PARAMS["lane-change"])
     y_d = float(_opt(opts, "y_d"))
     ip = model.v_names.index("psi_r")
     iy, ith = model.idx["y_r"], model.idx["theta_r"]
@@ -185,10 +186,6 @@ def run_lane_change(params=None, progress=None, **opts):
         omega = LANE_KP * (y_d - q[iy]) - LANE_KD * V * math.sin(q[ith])
         return np.array([_roll_for_yaw_rate(model, omega, V), 0.0])
 
-    opts = dict(opts)
-    opts.setdefault("track_time", None)
-    if opts.get("track_time") is None:
-        opts["track_time"] = 15.0
     res, K = _path_run(model, opts, "lane-change", reference, 40.0, progress)
     s = _finish(model, res, "lane-change", opts, K)
     s["y_d"] = y_d
@@ -198,7 +195,7 @@ def run_lane_change(params=None, progress=None, **opts):
     th = res.coord("theta_r")[after]
     # counter-steering: the heading first turns away from the target side
     s["initial_heading_turn"] = float(th[np.argmax(np.abs(th - th[0]) > 1e-3)] - th[0]) if th.size else None
-    return res, s
+    return res, finalize_summary(s, res)
 
 
 def steady_turn(model, speed: float, yaw_rate: float, rho: float = 0.0, tol: float = 1e-11):

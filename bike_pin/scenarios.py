@@ -4,10 +4,18 @@ Each scenario builds its initial state and controller schedule from a few
 options, runs :func:`bike_pin.simulate.simulate`, and returns the result
 with a JSON-ready summary.  The registry :data:`SCENARIOS` maps names to
 runners; an unknown name raises an error listing the valid ones.
+
+Options live in one table, :data:`OPTIONS`: each :class:`Option` names the
+scenarios it applies to, its default (per scenario where they differ) and
+its valid range.  :func:`resolve_options` is the single validation layer used
+by the Python API and the CLI alike: an unknown option (a typo), an option
+that does not apply to the chosen scenario, a value of the wrong type or out
+of range is a :class:`ScenarioError` that lists what is valid.
 """
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Callable, Dict, Optional, Tuple
 
@@ -22,64 +30,245 @@ class ScenarioError(ModelError):
     """Unknown scenario or bad scenario option."""
 
 
+#: Scenario names, and the groups options apply to.
+ALL = ("free", "propulsion", "circle", "lane-change")
+GAIT = ("propulsion", "circle", "lane-change")
+PATH = ("circle", "lane-change")
+#: Default parameter set of each scenario.
+DEFAULT_PARAMS = {"free": "meijaard2007", "propulsion": "seed", "circle": "seed", "lane-change": "seed"}
+
+
 @dataclass(frozen=True)
 class Option:
+    """One scenario option.
+
+    Attributes
+    ----------
+    name : str
+        Python keyword; the CLI flag is ``--`` + name with ``-`` for ``_``.
+    default : object or dict
+        The default value, or ``{scenario: value}`` where scenarios differ.
+    help : str
+        One line, with the unit in brackets.
+    kind : str
+        ``"float"``, ``"bool"`` or ``"choice:a,b"``.
+    scenarios : tuple of str
+        Scenarios the option applies to; elsewhere it is an error.
+    low, high : float or None
+        Valid range (inclusive unless ``low_open`` / ``high_open``); ``None``
+        for no bound.  Physical or practical limits: each bounds the work
+        and output of a run.
+    nonzero : bool
+        Zero is excluded.
+    """
+
     name: str
     default: object
     help: str
-    kind: str = "float"  # float | bool
+    kind: str = "float"
+    scenarios: Tuple[str, ...] = ALL
+    low: Optional[float] = None
+    high: Optional[float] = None
+    low_open: bool = False
+    high_open: bool = False
+    nonzero: bool = False
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.name.replace("_", "-")
+
+    def default_for(self, scenario: str):
+        if isinstance(self.default, dict):
+            return self.default.get(scenario)
+        return self.default
+
+    def range_text(self) -> str:
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind.startswith("choice:"):
+            return "one of " + ", ".join(self.choices)
+        parts = []
+        if self.low is not None:
+            parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+        if self.high is not None:
+            parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+        if self.nonzero:
+            parts.append("not 0")
+        return " and ".join(parts) or "any finite number"
+
+    @property
+    def choices(self) -> Tuple[str, ...]:
+        return tuple(self.kind.split(":", 1)[1].split(",")) if self.kind.startswith("choice:") else ()
+
+    def check(self, value):
+        """Return ``value`` converted to the option's type; raise :class:`ScenarioError` if invalid."""
+        what = f"{self.flag} (option {self.name})"
+        if self.kind == "bool":
+            if not isinstance(value, (bool, np.bool_)):
+                raise ScenarioError(f"{what} must be true or false, got {value!r}")
+            return bool(value)
+        if self.kind.startswith("choice:"):
+            if value not in self.choices:
+                raise ScenarioError(f"{what} must be one of {', '.join(self.choices)}; got {value!r}")
+            return str(value)
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise ScenarioError(f"{what} must be a number, got {value!r}")
+        v = float(value)
+        bad = (not math.isfinite(v)
+               or (self.low is not None and (v < self.low or (self.low_open and v == self.low)))
+               or (self.high is not None and (v > self.high or (self.high_open and v == self.high)))
+               or (self.nonzero and v == 0.0))
+        if bad:
+            raise ScenarioError(f"{self.flag} must be {self.range_text()} (option {self.name}), got {value!r}")
+        return v
 
 
-#: Options of every scenario (CLI flags are the names with '-' for '_').
+#: Options of every scenario (CLI flags are the names with '-' for '_').  To add one, append an
+#: Option with the scenarios it applies to and its valid range; the CLI and the API pick it up.
 OPTIONS: Tuple[Option, ...] = (
-    Option("speed", 4.6, "free: forward speed [m/s]"),
-    Option("roll_rate", None, "initial roll rate [rad/s] (free: 0.5, propulsion: -0.1)"),
-    Option("steer_rate", 0.0, "free: initial steer rate [rad/s]"),
-    Option("duration", None, "final time [s] (free: 10, propulsion: 20, circle: 40, lane-change: 40)"),
-    Option("amplitude", 0.4, "steering-gait amplitude delta_a [rad]"),
-    Option("frequency", 1.0, "steering-gait frequency 1/T [Hz]"),
-    Option("switch_time", 12.0, "end of the gait, start of io-phi-rho stabilization [s]"),
-    Option("steer_kp", 100.0, "steer-loop K_p of Eq. 17 [1/s^2]"),
-    Option("steer_kd", 20.0, "steer-loop K_d of Eq. 17 [1/s]"),
-    Option("feedforward", False, "add the delta_ddot_d feed-forward to Eq. 17", "bool"),
-    Option("initial_steer", 0.1, "propulsion: initial steer angle delta [rad]"),
-    Option("yaw_rate", 0.3, "circle: desired yaw rate omega_d [rad/s]"),
-    Option("track_time", 16.0, "circle / lane-change: start of path following [s]"),
-    Option("y_d", -3.0, "lane-change: target lateral position y_d [m]"),
-    Option("roll_law", "steady", "circle: roll for the yaw rate, 'steady' (nonlinear "
-           "steady turn) or 'eq19' (the seed's Eq. 19)", "choice:steady,eq19"),
-    Option("rtol", 1e-9, "integrator relative tolerance"),
-    Option("atol", 1e-10, "integrator absolute tolerance"),
+    Option("speed", 4.6, "forward speed [m/s]", scenarios=("free",), low=-20.0, high=20.0),
+    Option("roll_rate", {"free": 0.5, "propulsion": -0.1, "circle": -0.1, "lane-change": -0.1},
+           "initial roll rate [rad/s]", low=-10.0, high=10.0),
+    Option("steer_rate", 0.0, "initial steer rate [rad/s]", scenarios=("free",), low=-10.0, high=10.0),
+    Option("duration", {"free": 10.0, "propulsion": 20.0, "circle": 40.0, "lane-change": 40.0},
+           "final time [s]", low=0.0, high=1000.0, low_open=True),
+    Option("amplitude", 0.4, "steering-gait amplitude delta_a [rad]", scenarios=GAIT, low=0.0, high=1.0),
+    Option("frequency", 1.0, "steering-gait frequency 1/T [Hz]", scenarios=GAIT, low=0.0, high=10.0,
+           low_open=True),
+    Option("switch_time", 12.0, "end of the gait, start of io-phi-rho stabilization [s]", scenarios=GAIT,
+           low=0.0, high=1000.0, low_open=True),
+    Option("steer_kp", 100.0, "steer-loop K_p of Eq. 17 [1/s^2]", scenarios=GAIT, low=0.0, high=1e4,
+           low_open=True),
+    Option("steer_kd", 20.0, "steer-loop K_d of Eq. 17 [1/s]", scenarios=GAIT, low=0.0, high=1e3),
+    Option("feedforward", False, "add the delta_ddot_d feed-forward to Eq. 17", "bool", scenarios=GAIT),
+    Option("initial_steer", 0.1, "initial steer angle delta [rad]", scenarios=GAIT, low=-1.0, high=1.0),
+    Option("yaw_rate", 0.3, "desired yaw rate omega_d [rad/s]", scenarios=("circle",), low=-2.0, high=2.0,
+           nonzero=True),
+    Option("track_time", {"circle": 16.0, "lane-change": 15.0}, "start of path following [s]",
+           scenarios=PATH, low=0.0, high=1000.0, low_open=True),
+    Option("y_d", -3.0, "target lateral position y_d [m]", scenarios=("lane-change",), low=-1000.0,
+           high=1000.0),
+    Option("roll_law", "steady", "roll for the yaw rate, 'steady' (nonlinear steady turn) or 'eq19' "
+           "(the seed's Eq. 19)", "choice:steady,eq19", scenarios=("circle",)),
+    Option("rtol", 1e-9, "integrator relative tolerance [-]", low=1e-13, high=1e-2),
+    Option("atol", 1e-10, "integrator absolute tolerance [m, rad, rad/s]", low=1e-15, high=1e-2),
 )
+
+_BY_NAME = {o.name: o for o in OPTIONS}
 
 
 def option_names():
     return [o.name for o in OPTIONS]
 
 
+def scenario_options(scenario: str) -> Tuple[Option, ...]:
+    """The options that apply to ``scenario``."""
+    _check_scenario(scenario)
+    return tuple(o for o in OPTIONS if scenario in o.scenarios)
+
+
+def _check_scenario(name: str) -> None:
+    if name not in SCENARIOS:
+        raise ScenarioError(f"unknown scenario {name!r}; valid: {', '.join(SCENARIOS)}")
+
+
+def resolve_options(scenario: str, opts: dict) -> Dict[str, object]:
+    """Validate the options given for ``scenario`` and fill in its defaults.
+
+    Parameters
+    ----------
+    scenario : str
+        A key of :data:`SCENARIOS`.
+    opts : dict
+        Options given (``None`` values count as not given).
+
+    Returns
+    -------
+    dict
+        Every option of the scenario, with the value that will be used.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown option (listing the scenario's valid ones), an option of
+        another scenario, a wrong type or a value out of its range.
+    """
+    _check_scenario(scenario)
+    valid = [o.name for o in scenario_options(scenario)]
+    out = {}
+    for k, v in opts.items():
+        if v is None:
+            continue
+        o = _BY_NAME.get(k)
+        if o is None:
+            raise ScenarioError(f"unknown option {k!r} for scenario {scenario!r}; valid: {', '.join(valid)}")
+        if scenario not in o.scenarios:
+            raise ScenarioError(f"option {k} ({o.flag}) does not apply to scenario {scenario!r} "
+                                f"(only to {', '.join(o.scenarios)}); valid: {', '.join(valid)}")
+        out[k] = o.check(v)
+    for o in scenario_options(scenario):
+        if o.name not in out:
+            out[o.name] = o.default_for(scenario)
+    return out
+
+
 def add_arguments(parser, float_type) -> None:
-    """Add every scenario option to an argparse parser."""
+    """Add every scenario option to an argparse parser (help lists scenarios, defaults and range)."""
     for o in OPTIONS:
-        flag = "--" + o.name.replace("_", "-")
-        if o.kind == "bool":
-            parser.add_argument(flag, action="store_true", default=None, help=o.help)
-        elif o.kind.startswith("choice:"):
-            parser.add_argument(flag, choices=o.kind.split(":", 1)[1].split(","), default=None,
-                                help=o.help + f" (default {o.default})")
+        if isinstance(o.default, dict):
+            d = ", ".join(f"{s}: {v:g}" for s, v in o.default.items())
         else:
-            parser.add_argument(flag, type=float_type, default=None, help=o.help + (
-                f" (default {o.default})" if o.default is not None else ""))
+            d = str(o.default).lower() if o.kind == "bool" else f"{o.default:g}" if o.kind == "float" else o.default
+        scen = "all scenarios" if o.scenarios == ALL else ", ".join(o.scenarios)
+        text = f"{o.help}; {scen}; default {d}"
+        if o.kind == "bool":
+            parser.add_argument(o.flag, action="store_true", default=None, help=text)
+        elif o.kind.startswith("choice:"):
+            parser.add_argument(o.flag, choices=o.choices, default=None, help=text)
+        else:
+            parser.add_argument(o.flag, type=float_type, default=None, help=text + f"; valid: {o.range_text()}")
 
 
 def _opt(opts: dict, name: str, fallback=None):
+    """Value of option ``name`` in (resolved) ``opts``, else its table default, else ``fallback``."""
     v = opts.get(name)
     if v is None:
-        for o in OPTIONS:
-            if o.name == name:
-                v = o.default
+        o = _BY_NAME.get(name)
+        v = None if o is None or isinstance(o.default, dict) else o.default
         if v is None:
             v = fallback
     return v
+
+
+#: Units of the summary's keys (per coordinate for the dicts of coordinates).
+SUMMARY_UNITS = {
+    "t_end": "s", "max_holonomic_residual": "m (centre gap) or 1 (axle misalignment)",
+    "max_nonholonomic_residual": "m/s", "energy_initial": "J", "energy_final": "J", "work_inputs": "J",
+    "max_energy_balance_error": "J", "wall_time_s": "s", "rhs_evaluations": "1",
+    "peak_input_torques": "N m", "speed_at_switch": "m/s", "final_speed": "m/s",
+    "pole_placement_gain": "N m per (rad, rad/s)", "radius_measured": "m", "radius_expected": "m",
+    "yaw_rate_measured": "rad/s", "yaw_rate_desired": "rad/s", "mass_centre_height": "m", "y_d": "m",
+    "final_y_error": "m", "initial_heading_turn": "rad", "speed": "m/s",
+}
+_SETTING_UNITS = {"speed": "m/s", "roll_rate": "rad/s", "steer_rate": "rad/s", "duration": "s",
+                  "amplitude": "rad", "frequency": "Hz", "switch_time": "s", "steer_kp": "1/s^2",
+                  "steer_kd": "1/s", "feedforward": "-", "initial_steer": "rad", "yaw_rate": "rad/s",
+                  "track_time": "s", "y_d": "m", "roll_law": "-", "rtol": "1", "atol": "m, rad, rad/s"}
+
+
+def _coord_unit(name: str) -> str:
+    return "m" if name in ("x_r", "y_r", "x_f", "y_f") else "rad"
+
+
+def _units(summary: dict, result: SimulationResult) -> dict:
+    u = {k: v for k, v in SUMMARY_UNITS.items() if k in summary}
+    for k in ("final", "max_abs"):
+        if k in summary:
+            u[k] = {n: _coord_unit(n) for n in summary[k]}
+    u["final_speeds"] = {n: "rad/s" for n in result.v_names}
+    if "settings" in summary:
+        u["settings"] = {k: _SETTING_UNITS.get(k, "-") for k in summary["settings"]}
+    return u
 
 
 def _max_abs(result: SimulationResult) -> Dict[str, float]:
@@ -87,10 +276,15 @@ def _max_abs(result: SimulationResult) -> Dict[str, float]:
     return {n: float(np.max(np.abs(result.q[:, i]))) for i, n in enumerate(result.q_names)}
 
 
-def summarize(result: SimulationResult, scenario: str, model: BicycleModel) -> dict:
-    """JSON-ready summary of a run (keys of the ``free`` scenario)."""
+def summarize(result: SimulationResult, scenario: str, model: BicycleModel, settings: Optional[dict] = None) -> dict:
+    """JSON-ready summary of a run (keys of the ``free`` scenario).
+
+    ``settings`` (the resolved options, the values actually used) is added
+    when given; ``peak_input_torques`` is ``max |tau|`` per input [N m] and
+    ``units`` gives the unit of every number.
+    """
     E = result.energy
-    return {
+    s = {
         "scenario": scenario,
         "params": model.params.name,
         "status": result.status,
@@ -106,25 +300,35 @@ def summarize(result: SimulationResult, scenario: str, model: BicycleModel) -> d
         "max_energy_balance_error": float(np.max(np.abs(E - E[0] - result.work))),
         "wall_time_s": float(result.wall_time_s),
         "rhs_evaluations": int(result.rhs_evaluations),
+        "peak_input_torques": {n: float(np.max(np.abs(result.tau[:, i]))) if result.tau.size else 0.0
+                               for i, n in enumerate(result.tau_names)},
+        "segments": [[str(n), float(a), float(b)] for n, a, b in result.segments],
     }
+    if settings is not None:
+        s["settings"] = dict(settings)
+    return s
 
 
-def run_free(params="meijaard2007", progress=None, **opts):
+def finalize_summary(summary: dict, result: SimulationResult) -> dict:
+    """Add the ``units`` table (last, so it covers every key a runner added)."""
+    summary["units"] = _units(summary, result)
+    return summary
+
+
+def run_free(params=None, progress=None, **opts):
     """Unforced motion from upright at ``speed`` with a roll-rate kick."""
-    model = build_model(params if params is not None else "meijaard2007")
-    speed = float(_opt(opts, "speed"))
+    opts = resolve_options("free", opts)
+    model = build_model(params if params is not None else DEFAULT_PARAMS["free"])
+    speed = opts["speed"]
     v0 = np.zeros(model.n_speeds)
-    v0[model.v_names.index("phi_r")] = float(_opt(opts, "roll_rate", 0.5))
+    v0[model.v_names.index("phi_r")] = opts["roll_rate"]
     v0[model.v_names.index("psi_r")] = -speed / model.params.rear_wheel.radius
-    v0[model.v_names.index("delta")] = float(_opt(opts, "steer_rate"))
-    duration = float(_opt(opts, "duration", 10.0))
-    if duration <= 0:
-        raise ScenarioError(f"--duration must be > 0, got {duration}")
+    v0[model.v_names.index("delta")] = opts["steer_rate"]
     q0 = reference_configuration(model)
-    res = simulate(model, q0, v0, duration, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
+    res = simulate(model, q0, v0, opts["duration"], rtol=opts["rtol"], atol=opts["atol"],
                    progress=progress, meta={"scenario": "free", "params": model.params.name,
                                             "speed": speed, "v0": v0.tolist()})
-    return res, summarize(res, "free", model)
+    return res, finalize_summary(summarize(res, "free", model, settings=opts), res)
 
 
 def _lazy(name):
@@ -146,9 +350,14 @@ SCENARIOS: Dict[str, Callable] = {
 
 
 def run(name: str, params=None, progress=None, **opts):
-    """Run the scenario ``name``; see :data:`SCENARIOS`."""
-    try:
-        runner = SCENARIOS[name]
-    except KeyError:
-        raise ScenarioError(f"unknown scenario {name!r}; valid: {', '.join(SCENARIOS)}") from None
-    return runner(params, progress=progress, **opts)
+    """Run the scenario ``name`` (see :data:`SCENARIOS`) with options of :data:`OPTIONS`.
+
+    Options are checked by :func:`resolve_options` before any work: a typo
+    (``run("free", sped=5)``) or an option of another scenario raises
+    :class:`ScenarioError`.
+    """
+    _check_scenario(name)
+    if progress is not None and not callable(progress):
+        raise ScenarioError(f"progress must be callable or None, got {type(progress).__name__}")
+    resolve_options(name, opts)  # fail before building anything
+    return SCENARIOS[name](params, progress=progress, **opts)

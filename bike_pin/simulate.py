@@ -41,8 +41,70 @@ FALL_ANGLE = 1.0
 PROJECTION_TOL = 1e-13
 
 
+#: Most output samples a run may store (t_end / dt_out): bounds its memory (~1 kB a sample).
+MAX_SAMPLES = 2_000_000
+
+
 class SimulationError(ModelError):
     """Bad simulation input."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A termination signal turned into an interrupt (see :func:`signals_as_interrupts`).
+
+    A run stopped by it ends with status ``"interrupted"``, as with Ctrl-C,
+    and keeps what it computed.
+    """
+
+    def __init__(self, signum: int):
+        import signal
+
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+        self.signame = signal.Signals(signum).name
+
+
+def signals_as_interrupts(signums=None):
+    """Context manager: raise :class:`Interrupted` on SIGTERM (and SIGHUP) in the main thread.
+
+    Used by the CLI so that ``kill PID`` stops a run as Ctrl-C does: the
+    computed part is kept and saved.  Restores the previous handlers on exit.
+    """
+    import contextlib
+    import signal
+    import threading
+
+    if signums is None:
+        signums = [signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])
+
+    @contextlib.contextmanager
+    def cm():
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        old = {}
+
+        def handler(signum, frame):
+            raise Interrupted(signum)
+
+        for sn in signums:
+            old[sn] = signal.signal(sn, handler)
+        try:
+            yield
+        finally:
+            for sn, h in old.items():
+                signal.signal(sn, h)
+
+    return cm()
+
+
+def _check_positive(name: str, value, low: float = 0.0, high: float = float("inf")) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SimulationError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not (np.isfinite(v) and low < v <= high):
+        raise SimulationError(f"{name} must be in ({low:g}, {high:g}], got {value!r}")
+    return v
 
 
 class _Stop(Exception):
@@ -303,16 +365,39 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
     if segments is None:
         if t_end is None:
             raise SimulationError("give t_end or segments")
-        segments = [Segment(float(t_end), law, "main")]
+        segments = [Segment(_check_positive("t_end", t_end), law, "main")]
+    elif t_end is not None or law is not None:
+        raise SimulationError("give either t_end (with law) or segments, not both")
+    segments = list(segments)
+    if not segments:
+        raise SimulationError("segments is empty")
     for s in segments:
-        if not np.isfinite(s.t_end):
-            raise SimulationError(f"segment end time must be finite, got {s.t_end!r}")
-    if not (dt_out > 0 and np.isfinite(dt_out)):
-        raise SimulationError(f"dt_out must be > 0, got {dt_out!r}")
+        if not isinstance(s, Segment):
+            raise SimulationError(f"segments must be Segment objects, got {type(s).__name__}")
+        _check_positive(f"end time of segment {s.name!r}", s.t_end)
+        if s.law is not None and not callable(s.law):
+            raise SimulationError(f"law of segment {s.name!r} is not callable")
+    # rtol below 100 eps is clamped by SciPy; atol 0 lets a zero-crossing coordinate demand round-off accuracy
+    rtol = _check_positive("rtol", rtol, 0.0, 0.1)
+    if rtol < 100 * np.finfo(float).eps:
+        raise SimulationError(f"rtol must be >= {100 * np.finfo(float).eps:.3g} (SciPy's floor), got {rtol!r}")
+    atol = _check_positive("atol", atol, 0.0, 0.1)
+    if atol < 1e-15:
+        raise SimulationError(f"atol must be >= 1e-15, got {atol!r}")
+    max_step = _check_positive("max_step", max_step)
+    dt_out = _check_positive("dt_out", dt_out)
+    fall_angle = _check_positive("fall_angle", fall_angle, 0.0, np.pi)
+    n_samples = segments[-1].t_end / dt_out
+    if n_samples > MAX_SAMPLES:
+        raise SimulationError(f"the run would store {n_samples:.3g} samples (t_end / dt_out); "
+                              f"at most {MAX_SAMPLES}: shorten it or raise dt_out")
+    if progress is not None and not callable(progress):
+        raise SimulationError(f"progress must be callable or None, got {type(progress).__name__}")
     q0 = np.asarray(q0, dtype=float)
     v0 = np.asarray(v0, dtype=float)
     if q0.shape != (model.nq,) or v0.shape != (model.n_speeds,):
-        raise SimulationError(f"q0 must have shape ({model.nq},) and v0 ({model.n_speeds},)")
+        raise SimulationError(f"q0 must have shape ({model.nq},) and v0 ({model.n_speeds},), "
+                              f"got {q0.shape} and {v0.shape}")
     if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(v0))):
         raise SimulationError("initial state must be finite")
     wall0 = time.perf_counter()
@@ -333,11 +418,14 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
     y = np.concatenate([q0, v0, [0.0]])
     next_out = 0.0
     t_final = segments[-1].t_end
+    # the segment being integrated, its right-hand side and the last time reached in it
+    cur = {"seg": None, "rhs": None, "t": 0.0, "logged": True}
     try:
         for seg in segments:
             if seg.t_end <= t0:
                 continue
             rhs = _Rhs(model, seg.law)
+            cur.update(seg=seg, rhs=rhs, t=t0, logged=False)
             evs = [fall] + list(events) + list(getattr(seg.law, "events", ()))
 
             def gvals(t, yy):
@@ -360,7 +448,7 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                 except SingularConstraintError as exc:
                     raise _Stop("singular", str(exc)) from None
                 if solver.status == "failed":
-                    raise _Stop("failed", f"integrator failed at t = {solver.t:.6g} s")
+                    raise _Stop("failed", f"integrator failed at t = {solver.t:.6g} s: {solver.message}")
                 sol = solver.dense_output()
                 t_old, t_new = solver.t_old, solver.t
                 g_new = gvals(t_new, solver.y)
@@ -377,6 +465,7 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                     out_t.append(next_out); out_y.append(sol(next_out)); out_law.append(seg.law)
                     next_out += dt_out
                 g_old = g_new
+                cur["t"] = t_lim
                 if progress is not None:
                     progress(t_lim, t_final)
                 if stop is not None:
@@ -385,6 +474,7 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
             nfev += rhs.nfev
             max_corr = max(max_corr, rhs.max_correction)
             seg_log.append((seg.name, t0, float(solver.t if stop is None else stop[2])))
+            cur["logged"] = True
             if stop is not None:
                 raise _Stop(stop[0], stop[1])
             t0 = seg.t_end
@@ -393,14 +483,27 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                 out_t.append(t0); out_y.append(y.copy()); out_law.append(seg.law)
     except _Stop as s:
         status, message = s.status, s.message
+    except KeyboardInterrupt as exc:
+        how = f"by {exc.signame}" if isinstance(exc, Interrupted) else "by the user (SIGINT)"
+        status, message = "interrupted", f"interrupted {how} at t = {cur['t']:.6g} s"
+    except Exception as exc:  # any failure inside the integration ends the run, never escapes
+        status = "failed"
+        message = f"integration failed at t = {cur['t']:.6g} s: {type(exc).__name__}: {exc}"
+    if status != "finished":
         t_event = out_t[-1] if out_t else t0
-    except KeyboardInterrupt:
-        status, message = "interrupted", "interrupted by the user"
-        t_event = out_t[-1] if out_t else t0
+        if not cur["logged"] and cur["seg"] is not None:
+            # the segment that was running: its part so far, and its true evaluation count
+            nfev += cur["rhs"].nfev
+            max_corr = max(max_corr, cur["rhs"].max_correction)
+            seg_log.append((cur["seg"].name, t0, float(cur["t"])))
+        if cur["seg"] is not None and status in ("interrupted", "failed"):
+            message += f" in segment {cur['seg'].name!r}"
     if status == "finished":
         message = f"reached t = {t_final:.6g} s"
     # post-process the samples on the projected trajectory
     res = _collect(model, out_t, out_y, out_law)
+    if res["failed_at"] is not None and status == "finished":
+        status, message = "failed", res["failed_at"]
     return SimulationResult(
         t=res["t"], q=res["q"], v=res["v"], qdot=res["qdot"], tau=res["tau"], energy=res["energy"],
         work=res["work"],
@@ -428,17 +531,31 @@ def _collect(model: BicycleModel, ts, ys, laws) -> dict:
     out = dict(t=np.array(ts, dtype=float), q=np.zeros((N, model.nq)), v=np.zeros((N, model.n_speeds)),
                qdot=np.zeros((N, model.nq)), tau=np.zeros((N, model.n_tau)), energy=np.zeros(N),
                hol=np.zeros(N), nh=np.zeros(N), work=np.zeros(N))
+    out["failed_at"] = None
     for i, (t, y, law) in enumerate(zip(ts, ys, laws)):
-        q = project_configuration(model, data, y[: model.nq])
-        v = y[model.nq:model.nq + model.n_speeds]
-        out["work"][i] = y[-1]
-        terms = reduced_terms(model, data, q, v)
-        tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
-        out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau
-        out["nh"][i] = float(np.max(np.abs((terms.A @ terms.qdot)[5:])))
-        out["hol"][i] = float(np.max(np.abs(holonomic_residual(model, data, q))))
-        out["energy"][i] = energy(model, data, q, terms.qdot)
+        try:
+            _collect_one(model, data, out, i, t, y, law)
+        except (ModelError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # a sample the integrator reached but that cannot be evaluated (e.g. after a
+            # failure): keep the samples before it
+            for k in out:
+                if k != "failed_at":
+                    out[k] = out[k][:i]
+            out["failed_at"] = f"post-processing failed at t = {t:.6g} s: {exc}"
+            break
     return out
+
+
+def _collect_one(model, data, out, i, t, y, law) -> None:
+    q = project_configuration(model, data, y[: model.nq])
+    v = y[model.nq:model.nq + model.n_speeds]
+    out["work"][i] = y[-1]
+    terms = reduced_terms(model, data, q, v)
+    tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
+    out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau
+    out["nh"][i] = float(np.max(np.abs((terms.A @ terms.qdot)[5:])))
+    out["hol"][i] = float(np.max(np.abs(holonomic_residual(model, data, q))))
+    out["energy"][i] = energy(model, data, q, terms.qdot)
 
 
 def forward_speed(result: SimulationResult, radius: float) -> np.ndarray:
