@@ -26,6 +26,15 @@ from scipy.linalg.lapack import dposv
 
 from .nullspace import _drift_from_data, _fill_A_pin, constraint_matrix, null_space, solve_k
 
+#: Largest holonomic residual ``max |f(q)|`` a configuration given to the public entry points may
+#: have [m, -]: far above the round-off of a projected configuration (1e-13), far below a violation
+#: that changes the dynamics visibly.  Plus 64 eps per metre from the origin (position round-off).
+ADMISSIBLE_TOL = 1e-8
+
+
+class StateError(ModelError):
+    """A state, input or workspace that does not fit the model (shape, finiteness, admissibility)."""
+
 
 class ReducedTerms:
     """One evaluation of the reduced dynamics at ``(q, v)``.
@@ -114,8 +123,23 @@ class ReducedTerms:
     def accelerations(self, tau: np.ndarray) -> np.ndarray:
         """``v_dot`` for inputs ``tau``, shape (n_speeds,).
 
+        Parameters
+        ----------
+        tau : array_like, shape (n_tau,)
+            Finite inputs ``(tau_delta[, tau_rho])`` [N m].
+
         Reuses ``(E, F)`` when a controller has asked for them at this state.
+
+        Raises
+        ------
+        StateError
+            ``tau`` of the wrong shape or not finite.
         """
+        tau = _check_tau(self.model, tau)
+        return self.accelerations_unchecked(tau)
+
+    def accelerations_unchecked(self, tau: np.ndarray) -> np.ndarray:
+        """:meth:`accelerations` without the input checks (the integrator's hot path)."""
         if self._EF is not None:
             E, F = self._EF
             return E + F @ tau
@@ -132,18 +156,57 @@ class ReducedTerms:
         return self._EF
 
 
-def _check_state(model: BicycleModel, q, v, tau=None):
-    q = np.asarray(q, dtype=float)
-    v = np.asarray(v, dtype=float)
-    if q.shape != (model.nq,):
-        raise ModelError(f"q must have shape ({model.nq},), got {q.shape}")
-    if v.shape != (model.n_speeds,):
-        raise ModelError(f"v must have shape ({model.n_speeds},) = {model.v_names}, got {v.shape}")
+def _array(name: str, x, shape, names=None) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise StateError(f"{name} must be an array of numbers, got {type(x).__name__}") from None
+    if a.shape != shape:
+        what = f" = {tuple(names)}" if names is not None else ""
+        raise StateError(f"{name} must have shape {shape}{what}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise StateError(f"{name} must be finite, got {a.tolist()}")
+    return a
+
+
+def _check_tau(model: BicycleModel, tau) -> np.ndarray:
+    return _array("tau", tau, (model.n_tau,), model.tau_names)
+
+
+def check_data(model: BicycleModel, data: BicycleData) -> None:
+    """Raise :class:`StateError` unless ``data`` is a workspace of a model of ``model``'s structure."""
+    if not isinstance(model, BicycleModel):
+        raise StateError(f"model must be a BicycleModel (bike_pin.build_model), got {type(model).__name__}")
+    if not isinstance(data, BicycleData):
+        raise StateError(f"data must be a BicycleData (model.create_data()), got {type(data).__name__}")
+    if (data.zero_v.shape != (model.nq,) or data.G_pin.shape != (model.nq, model.n_speeds)
+            or len(data.pin_data.oMf) != model.pin_model.nframes):
+        raise StateError("data was created by another model (nq = "
+                         f"{data.zero_v.shape[0]}, expected {model.nq}): use model.create_data()")
+
+
+def _check_state(model: BicycleModel, q, v, tau=None, data=None):
+    """Shapes and finiteness of a state (and the workspace) at a public entry point."""
+    if data is not None:
+        check_data(model, data)
+    q = _array("q", q, (model.nq,), model.q_names)
+    v = _array("v", v, (model.n_speeds,), model.v_names)
     if tau is not None:
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (model.n_tau,):
-            raise ModelError(f"tau must have shape ({model.n_tau},) = {model.tau_names}, got {tau.shape}")
+        tau = _check_tau(model, tau)
     return q, v, tau
+
+
+def _check_admissible(model: BicycleModel, data: BicycleData, q: np.ndarray) -> None:
+    """Holonomic residual from the placements already computed at ``q`` (no new kinematics)."""
+    from .kinematics import holonomic_residual
+
+    i = model.idx
+    far = max(abs(q[i["x_r"]]), abs(q[i["y_r"]]), abs(q[i["x_f"]]), abs(q[i["y_f"]]))
+    err = float(np.max(np.abs(holonomic_residual(model, data, q, update=False))))
+    tol = ADMISSIBLE_TOL + 64 * np.finfo(float).eps * far
+    if not err <= tol:
+        raise StateError(f"q violates the holonomic constraints: residual {err:.3e} > {tol:.1e}; "
+                         "complete it with complete_configuration or project_configuration")
 
 
 def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.ndarray) -> ReducedTerms:
@@ -166,16 +229,35 @@ def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.n
 
     Raises
     ------
+    StateError
+        ``q`` or ``v`` of the wrong shape or not finite, ``q`` not admissible
+        (residual above :data:`ADMISSIBLE_TOL`), ``data`` of another model.
     SingularConstraintError
         If ``A_k(q)`` is singular.
     """
-    q, v, _ = _check_state(model, q, v)
+    q, v, _ = _check_state(model, q, v, data=data)
+    return _reduced_terms(model, data, q, v, True)
+
+
+def reduced_terms_unchecked(model: BicycleModel, data: BicycleData, q: np.ndarray,
+                            v: np.ndarray) -> ReducedTerms:
+    """:func:`reduced_terms` without the entry-point checks: the integrator's hot path.
+
+    ``q`` (admissible, shape (nq,)) and ``v`` (shape (n_speeds,)) must be
+    float arrays already checked by the caller.
+    """
+    return _reduced_terms(model, data, q, v, False)
+
+
+def _reduced_terms(model, data, q, v, check: bool) -> ReducedTerms:
     pm, pd = model.pin_model, data.pin_data
     n = len(model.v_names)
     qp = q[model.seed_of_pin]
     # 1. kinematics at q: Jacobians -> A, then Gamma = [I; -A_k^{-1} A_d]
     pin.computeJointJacobians(pm, pd, qp)
     pin.updateFramePlacements(pm, pd)
+    if check:
+        _check_admissible(model, data, q)
     A = _fill_A_pin(model, data, qp)
     Ak = A[:, model.k_pin]
     rhs = data.rhs_k
@@ -222,9 +304,7 @@ def forward_dynamics(model: BicycleModel, data: BicycleData, q: np.ndarray, v: n
     ndarray, shape (n_speeds,)
         [rad/s^2].
     """
-    tau = np.asarray(tau, dtype=float)
-    if tau.shape != (len(model.tau_names),):
-        raise ModelError(f"tau must have shape ({model.n_tau},) = {model.tau_names}, got {tau.shape}")
+    tau = _check_tau(model, tau)
     return reduced_terms(model, data, q, v).accelerations(tau)
 
 
@@ -244,7 +324,7 @@ def kkt_forward_dynamics(model: BicycleModel, data: BicycleData, q: np.ndarray, 
     lam : ndarray, shape (9,)
         Constraint forces conjugate to the rows of ``A`` [N, N m].
     """
-    q, v, tau = _check_state(model, q, v, tau)
+    q, v, tau = _check_state(model, q, v, tau, data=data)
     pm, pd = model.pin_model, data.pin_data
     qp = model.to_pin(q)
     update_kinematics(model, data, q)
@@ -265,6 +345,7 @@ def kkt_forward_dynamics(model: BicycleModel, data: BicycleData, q: np.ndarray, 
 
 def energy(model: BicycleModel, data: BicycleData, q: np.ndarray, qdot: np.ndarray) -> float:
     """Total mechanical energy ``T + V`` [J], potential zero at ``z = 0``."""
+    check_data(model, data)
     pm, pd = model.pin_model, data.pin_data
     qp = model.to_pin(np.asarray(q, float))
     vp = model.to_pin(np.asarray(qdot, float))

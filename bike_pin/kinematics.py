@@ -26,22 +26,42 @@ from .model import BicycleData, BicycleModel, ModelError
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 #: Newton tolerance on the holonomic residual [m or -]; round-off level near
-#: the origin.  Far from it the residual, a difference of two positions,
-#: cannot beat their round-off: see :func:`residual_tolerance`.
+#: the origin.  The closure is evaluated translation-invariantly
+#: (:func:`closure_coordinates`), so far from the origin only the resolution of
+#: the stored planar coordinates themselves limits it: see :func:`residual_tolerance`.
 HOLONOMIC_TOL = 1e-13
-#: Round-off allowance per metre of distance from the origin [-].
-_ROUNDOFF_PER_M = 64 * np.finfo(float).eps
 
 
 def residual_tolerance(model: BicycleModel, q: np.ndarray, tol: float = HOLONOMIC_TOL) -> float:
-    """``tol`` plus the round-off of positions at the bicycle's distance from the origin [m].
+    """``tol`` plus half the spacing of floats at the bicycle's distance from the origin [m].
 
-    After a long run the contact points are hundreds of metres away and
-    ``p_R - p_F`` carries an absolute round-off of ~eps |p|.
+    ``x_f`` and ``y_f`` are stored as floats: after a long run, kilometres
+    away, the nearest float to the exact solution may be ``spacing(|x|) / 2``
+    away (4.5e-13 m at 5 km).  The residual itself is evaluated relative to
+    the rear contact and carries no round-off growing with the distance.
     """
     i = model.idx
     far = max(abs(q[i["x_r"]]), abs(q[i["y_r"]]), abs(q[i["x_f"]]), abs(q[i["y_f"]]))
-    return tol + _ROUNDOFF_PER_M * far
+    return tol + 0.5 * float(np.spacing(far))
+
+
+def closure_coordinates(model: BicycleModel, q: np.ndarray) -> np.ndarray:
+    """``q`` translated so that the rear contact is at the origin, shape (nq,).
+
+    The holonomic constraints are invariant to a common planar translation of
+    both trees: subtracting ``(x_r, y_r)`` from both wheels' planar positions
+    before the kinematics keeps every position in the closure of order the
+    bicycle's size, so its round-off does not grow with the distance travelled
+    (``x_f - x_r`` is exact for nearby floats, Sterbenz's lemma).
+    """
+    i = model.idx
+    qs = np.array(q, dtype=float)
+    xr, yr = qs[i["x_r"]], qs[i["y_r"]]
+    qs[i["x_r"]] = 0.0
+    qs[i["y_r"]] = 0.0
+    qs[i["x_f"]] -= xr
+    qs[i["y_f"]] -= yr
+    return qs
 #: Coordinates solved from the holonomic constraints.
 DEPENDENT_CONFIG = ("gamma", "x_f", "y_f", "theta_f", "phi_f")
 
@@ -83,10 +103,14 @@ def placement(model: BicycleModel, data: BicycleData, frame: str) -> pin.SE3:
 
 def holonomic_residual(model: BicycleModel, data: BicycleData, q: np.ndarray,
                        update: bool = True) -> np.ndarray:
-    """Holonomic constraints ``f(q)``, shape (5,): centre gap [m], axle misalignment [-]."""
+    """Holonomic constraints ``f(q)``, shape (5,): centre gap [m], axle misalignment [-].
+
+    Evaluated at :func:`closure_coordinates` (translation-invariant); with
+    ``update=False`` the caller's kinematics are used as they are.
+    """
     if update:
         pm, pd = model.pin_model, data.pin_data
-        pin.framesForwardKinematics(pm, pd, model.to_pin(np.asarray(q, dtype=float)))
+        pin.framesForwardKinematics(pm, pd, model.to_pin(closure_coordinates(model, q)))
     oR = placement(model, data, "front_axle_R")
     oF = placement(model, data, "front_hub")
     a_F_in_R = oR.rotation.T @ oF.rotation[:, 1]
@@ -209,11 +233,11 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
     for _ in range(max_iter):
         if err <= tol:
             if polish:
-                update_kinematics(model, data, q)
+                update_kinematics(model, data, closure_coordinates(model, q))
                 J = holonomic_jacobian(model, data)[:, dep]
                 q[dep] -= np.linalg.solve(J, r)
             return q
-        update_kinematics(model, data, q)
+        update_kinematics(model, data, closure_coordinates(model, q))
         J = holonomic_jacobian(model, data)[:, dep]
         try:
             step = np.linalg.solve(J, r)

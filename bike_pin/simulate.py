@@ -26,7 +26,7 @@ import numpy as np
 from scipy import integrate
 from scipy.optimize import brentq
 
-from .dynamics import energy, reduced_terms
+from .dynamics import energy, reduced_terms_unchecked
 from .kinematics import holonomic_residual, project_configuration
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
@@ -309,7 +309,7 @@ class _Rhs:
     def state(self, t, y):
         m = self.model
         q, v = self.project(y)
-        terms = reduced_terms(m, self.data, q, v)
+        terms = reduced_terms_unchecked(m, self.data, q, v)
         tau = np.zeros(m.n_tau) if self.law is None else np.asarray(self.law(t, q, v, terms), dtype=float)
         return q, v, terms, tau
 
@@ -318,7 +318,7 @@ class _Rhs:
         _, _, terms, tau = self.state(t, y)
         # last state: the work of the inputs, W_dot = tau . q_dot of the actuated coordinates
         power = tau @ terms.qdot[self.model.idx_tau]
-        return np.concatenate([terms.qdot, terms.accelerations(tau), [power]])
+        return np.concatenate([terms.qdot, terms.accelerations_unchecked(tau), [power]])
 
 
 def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float = None, *,
@@ -550,8 +550,10 @@ def _collect_one(model, data, out, i, t, y, law) -> None:
     q = project_configuration(model, data, y[: model.nq])
     v = y[model.nq:model.nq + model.n_speeds]
     out["work"][i] = y[-1]
-    terms = reduced_terms(model, data, q, v)
+    terms = reduced_terms_unchecked(model, data, q, v)
     tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
+    if tau.shape != (model.n_tau,):
+        raise ModelError(f"the law returned tau of shape {tau.shape}, expected ({model.n_tau},)")
     out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau
     out["nh"][i] = float(np.max(np.abs((terms.A @ terms.qdot)[5:])))
     out["hol"][i] = float(np.max(np.abs(holonomic_residual(model, data, q))))
