@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -15,11 +16,51 @@ from typing import List, Optional
 
 import numpy as np
 
-EXIT_USAGE = 2
+#: Exit statuses (documented in the README, "Exit status").
+EXIT_OK = 0          # finished (for simulate: the run reached its final time)
+EXIT_EVENT = 1       # the run ended early on a fall or another terminal event (status != finished)
+EXIT_USAGE = 2       # bad input or an output that cannot be written: one line on stderr
+EXIT_FAILED = 3      # the integration failed (status "failed")
+EXIT_SIGINT = 130    # interrupted by SIGINT (Ctrl-C); what was computed is saved
+EXIT_SIGTERM = 143   # interrupted by SIGTERM; what was computed is saved
+#: Speeds any command accepts [m/s]: beyond every bicycle (and the linear model's numeric range).
+SPEED_LIMIT = 100.0
 
 
 class CLIError(ValueError):
     """Bad command-line input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on ONE line of stderr (exit 2), as every other bad input."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
+
+
+def number(low: Optional[float] = None, high: Optional[float] = None, *, low_open: bool = False,
+           high_open: bool = False, unit: str = ""):
+    """argparse ``type=`` for a finite float in a range (``low_open``: ``low`` excluded).
+
+    The one helper for every numeric flag: its error names the valid range.
+    """
+    parts = []
+    if low is not None:
+        parts.append(f"{'>' if low_open else '>='} {low:g}")
+    if high is not None:
+        parts.append(f"{'<' if high_open else '<='} {high:g}")
+    rng = " and ".join(parts)
+
+    def conv(text: str) -> float:
+        v = _finite_float(text)
+        if ((low is not None and (v < low or (low_open and v == low)))
+                or (high is not None and (v > high or (high_open and v == high)))):
+            raise argparse.ArgumentTypeError(f"must be {rng}{' ' + unit if unit else ''}, got {text!r}")
+        return v
+
+    conv.range_text = rng
+    conv.__name__ = "number"
+    return conv
 
 
 def _finite_float(text: str) -> float:
@@ -32,6 +73,47 @@ def _finite_float(text: str) -> float:
     return v
 
 
+class Outputs:
+    """The files one command writes: checked before the work, removed together if one fails.
+
+    ``check(path, flag)`` before computing; ``write(path, fn)`` afterwards
+    (each file itself is written atomically); on an exception inside the
+    ``with`` block every file written so far by this command is removed.
+    """
+
+    def __init__(self):
+        self.planned: List[str] = []
+        self.written: List[str] = []
+
+    def check(self, path, flag: str) -> Optional[str]:
+        if path is None:
+            return None
+        from .simulate import check_output_path
+
+        p = check_output_path(path, flag)
+        ap = os.path.realpath(p)
+        if ap in [os.path.realpath(q) for q in self.planned]:
+            raise CLIError(f"{flag} {p}: the same file is given for two outputs")
+        self.planned.append(p)
+        return p
+
+    def write(self, path, fn) -> None:
+        fn(path)
+        self.written.append(path)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            for p in self.written:
+                try:
+                    os.unlink(p)
+                except OSError:
+                    pass
+        return False
+
+
 def parse_speeds(text: str) -> np.ndarray:
     """``A:B:STEP`` (inclusive grid) or a single value ``V`` -> speeds [m/s]."""
     parts = text.split(":")
@@ -41,6 +123,8 @@ def parse_speeds(text: str) -> np.ndarray:
         raise CLIError(f"--speeds must be A:B:STEP or a number, got {text!r}") from None
     if not all(math.isfinite(v) for v in vals):
         raise CLIError(f"--speeds must be finite, got {text!r}")
+    if not all(abs(v) <= SPEED_LIMIT for v in vals):
+        raise CLIError(f"--speeds must lie within [-{SPEED_LIMIT:g}, {SPEED_LIMIT:g}] m/s, got {text!r}")
     if len(vals) == 1:
         return np.array(vals)
     if len(vals) != 3:
@@ -94,6 +178,8 @@ def cmd_stability(args) -> int:
     from .analysis import stability_analysis
 
     speeds = parse_speeds(args.speeds)
+    outputs = Outputs()
+    outputs.check(_png(args.plot, "--plot"), "--plot")
     res = stability_analysis(args.params, speeds, controller=args.controller)
     if args.plot:
         from .plots import plot_eigenvalues
@@ -147,44 +233,77 @@ def _progress_bar(enabled: bool):
     return cb
 
 
+def _png(path, flag):
+    if path is not None and not str(path).lower().endswith(".png"):
+        raise CLIError(f"{flag} {path}: figures are written as PNG; give a .png file name")
+    return path
+
+
+def exit_status(status: str) -> int:
+    """Exit status of a run that ended with ``status`` (see the README's "Exit status")."""
+    if status == "finished":
+        return EXIT_OK
+    if status == "failed":
+        return EXIT_FAILED
+    if status == "interrupted":
+        return EXIT_SIGINT  # main() refines it by the signal received
+    return EXIT_EVENT
+
+
 def cmd_simulate(args) -> int:
     from . import scenarios
 
+    opts = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
+    scenarios.resolve_options(args.scenario, opts)  # every option checked before any work
+    outputs = Outputs()
+    outputs.check(args.out, "--out")
+    outputs.check(_png(args.plot, "--plot"), "--plot")
+    outputs.check(getattr(args, "html", None), "--html")
     show = not args.quiet and sys.stderr.isatty()
     progress = _progress_bar(show)
-    opts = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
     try:
         result, summary = scenarios.run(args.scenario, args.params, progress=progress, **opts)
     finally:
         if progress is not None:
             progress.done()
-    if args.out:
-        result.save(args.out)
-        summary["out"] = str(args.out)
-    if args.plot:
-        from .plots import plot_run
+    with outputs:
+        if args.out:
+            outputs.write(args.out, result.save)
+            summary["out"] = str(args.out)
+        if args.plot:
+            from .plots import plot_run
 
-        plot_run(result, args.plot)
-        summary["plot"] = str(args.plot)
-    if getattr(args, "html", None):
-        from .replay import export_html
+            outputs.write(args.plot, lambda p: plot_run(result, p))
+            summary["plot"] = str(args.plot)
+        if getattr(args, "html", None):
+            from .replay import export_html
 
-        export_html(result, args.html)
-        summary["html"] = str(args.html)
+            outputs.write(args.html, lambda p: export_html(result, p))
+            summary["html"] = str(args.html)
     if args.json:
         print(_dump(summary))
     else:
+        units = summary.get("units", {})
         for k, v in summary.items():
-            if k in ("final", "max_abs"):
-                v = ", ".join(f"{n}={x:.6g}" for n, x in v.items())
+            if k == "units":
+                continue
+            if isinstance(v, dict) and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                           for x in v.values()):
+                u = units.get(k)
+                v = ", ".join(f"{n}={x:.6g}" + (f" {u[n]}" if isinstance(u, dict) and n in u else "")
+                              for n, x in v.items()) + (f" [{u}]" if isinstance(u, str) else "")
+            elif isinstance(units.get(k), str) and v is not None:
+                v = f"{v} [{units[k]}]"
             print(f"{k}: {v}")
-    return 0 if result.status in ("finished",) or not args.strict else 1
+    return exit_status(result.status)
 
 
 def cmd_urdf(args) -> int:
     from .params import resolve_params
     from .urdf import urdf_string
 
+    outputs = Outputs()
+    outputs.check(args.out, "--out")
     text = urdf_string(resolve_params(args.params))
     if args.out:
         from .simulate import atomic_write
@@ -234,28 +353,35 @@ def cmd_reproduce(args) -> int:
 
 # ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="bike-pin",
         description="bike_pin: a bicycle with a leaning rider, propelled by steering alone "
                     "(after 'Biking Without Pedaling').")
     sub = p.add_subparsers(dest="command", required=True)
 
     def params_arg(sp, default="seed"):
+        from .scenarios import DEFAULT_PARAMS
+
+        shown = default if default is not None else "per scenario: " + ", ".join(
+            f"{k} {v}" for k, v in DEFAULT_PARAMS.items())
         sp.add_argument("--params", default=default,
-                        help="preset name (seed, meijaard2007) or TOML file (default: %(default)s)")
+                        help=f"preset name (seed, meijaard2007) or TOML file (default: {shown})")
 
     sp = sub.add_parser("linearize", help="Eq. 10 matrices about upright motion at one speed")
     params_arg(sp)
-    sp.add_argument("--speed", type=_finite_float, default=0.0, help="forward speed [m/s]")
+    sp.add_argument("--speed", type=number(-SPEED_LIMIT, SPEED_LIMIT, unit="m/s"), default=0.0,
+                    help=f"forward speed [m/s], within +-{SPEED_LIMIT:g} (default: %(default)s)")
     sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     sp.set_defaults(func=cmd_linearize)
 
     sp = sub.add_parser("stability", help="eigenvalues against speed and stable intervals")
     params_arg(sp)
-    sp.add_argument("--speeds", default="0:10:0.01", help="A:B:STEP or one value [m/s]")
+    sp.add_argument("--speeds", default="0:10:0.01",
+                    help=f"A:B:STEP or one value [m/s], within +-{SPEED_LIMIT:g}, at most 1000001 points "
+                         "(default: %(default)s)")
     sp.add_argument("--controller", default="open",
                     help="open | io-phi-rho | io-phi-delta | io-rho | pole-placement")
-    sp.add_argument("--plot", help="write a PNG of real/imaginary parts against speed")
+    sp.add_argument("--plot", help="write a PNG of real/imaginary parts against speed (its directory must exist)")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_stability)
 
@@ -265,12 +391,14 @@ def build_parser() -> argparse.ArgumentParser:
     from . import scenarios
 
     scenarios.add_arguments(sp, _finite_float)
-    sp.add_argument("--out", help="save the run (.npz)")
+    sp.add_argument("--out", help="save the run (.npz; its directory must exist)")
     sp.add_argument("--plot", help="write a PNG of the run")
     sp.add_argument("--html", help="write a self-contained replay HTML file")
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
-    sp.add_argument("--strict", action="store_true", help="exit 1 unless the run finished")
+    sp.add_argument("--strict", action="store_true",
+                    help="kept for old scripts: the exit status always tells how the run ended "
+                         "(0 finished, 1 fell or another event, 3 failed, 130/143 interrupted)")
     sp.set_defaults(func=cmd_simulate)
 
     sp = sub.add_parser("urdf", help="print or write the URDF of a parameter set")
@@ -281,17 +409,23 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("view", help="replay a saved run in the browser (meshcat) or export HTML")
     sp.add_argument("run", help="a .npz written by `simulate --out`")
     sp.add_argument("--html", help="write a self-contained HTML file instead of serving")
-    sp.add_argument("--speed", type=_finite_float, default=1.0, help="playback speed factor")
-    sp.add_argument("--fps", type=_finite_float, default=None, help="animation frame rate")
+    from .replay import FPS_RANGE, MAX_FRAMES, SPEED_RANGE, TIMEOUT_RANGE
+
+    sp.add_argument("--speed", type=number(*SPEED_RANGE), default=1.0,
+                    help=f"playback speed factor, {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} (default: %(default)s)")
+    sp.add_argument("--fps", type=number(*FPS_RANGE, unit="1/s"), default=None,
+                    help=f"key frames per second of playback, {FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} (default: "
+                         f"enough for the wheel spin); at most {MAX_FRAMES} frames in all")
     sp.add_argument("--wait", action="store_true",
                     help="wait for a browser without limit, then keep serving until Ctrl-C")
-    sp.add_argument("--timeout", type=_finite_float, default=60.0,
-                    help="without --wait: stop if no browser connects within this time [s] (default: %(default)s)")
+    sp.add_argument("--timeout", type=number(*TIMEOUT_RANGE, low_open=True, unit="s"), default=None,
+                    help="live viewer without --wait: stop if no browser connects within this time [s], "
+                         f"> 0 and <= {TIMEOUT_RANGE[1]:g} (default: 60)")
     sp.add_argument("--open", action="store_true", help="open the URL in a web browser")
     sp.set_defaults(func=cmd_view)
 
     sp = sub.add_parser("demo", help="the main job: propulsion from rest, figure, saved run, replay")
-    sp.add_argument("--out", default="out/demo", help="output directory")
+    sp.add_argument("--out", default="out/demo", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_demo)
 
@@ -302,14 +436,32 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_sensitivity)
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
-    sp.add_argument("--out", default="docs", help="output directory")
-    sp.add_argument("--readme", help="also refresh the validation table of this README")
+    sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
+    sp.add_argument("--readme", help="also refresh the validation table of this existing README "
+                                     "(checked before any work)")
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_reproduce)
     return p
 
 
 def main(argv: Optional[List[str]] = None) -> int:
+    """Run the CLI; returns the exit status (see the module constants ``EXIT_*``)."""
+    from .simulate import Interrupted, signals_as_interrupts
+
+    with signals_as_interrupts() as guard:
+        try:
+            code = _main(argv)
+        except KeyboardInterrupt as exc:
+            name = exc.signame if isinstance(exc, Interrupted) else "SIGINT"
+            print(f"bike-pin: interrupted by {name}", file=sys.stderr)
+            code = EXIT_SIGINT
+    if guard.received is not None:
+        # a signal ended the command (the run was saved if it had started): 128 + signal number
+        code = 128 + int(guard.received)
+    return code
+
+
+def _main(argv) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -321,16 +473,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         return args.func(args)
     except KeyboardInterrupt:
-        print("bike-pin: interrupted", file=sys.stderr)
-        return 130
+        raise
     except BrokenPipeError:
         # the reader went away (e.g. `| head`): stop quietly, as Unix tools do
-        import os
-
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
-    except (ValueError, KeyError, OSError, ImportError) as exc:
+    except (ValueError, KeyError, OSError, ImportError, OverflowError, ArithmeticError) as exc:
         msg = str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
+        msg = " ".join(msg.split()) or type(exc).__name__  # one line
         print(f"bike-pin: error: {msg}", file=sys.stderr)
         return EXIT_USAGE

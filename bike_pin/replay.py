@@ -58,6 +58,14 @@ STEP_FRACTION = 1.0 / 8.0
 #: Frame-rate bounds of the replay [1/s].
 MIN_FPS = 30
 MAX_FPS = 240
+#: Most key frames one replay may have (duration / speed * fps): bounds the HTML file
+#: (about 1 kB a frame) and the live stream before either is produced.
+MAX_FRAMES = 200_000
+#: Valid playback speed factors and explicit frame rates [-, 1/s].
+SPEED_RANGE = (1e-3, 1e3)
+FPS_RANGE = (1.0, 1000.0)
+#: Valid wait for a browser [s] (exclusive lower bound): up to a day.
+TIMEOUT_RANGE = (0.0, 86400.0)
 #: Size limit the HTML export is tested against [bytes].
 HTML_SIZE_LIMIT = 5 * 1024 * 1024
 
@@ -179,7 +187,11 @@ def _resample(result, fps: float, speed: float):
     if t.size == 1 or t[-1] <= t[0]:
         return np.zeros(1), q[:1].copy()
     duration = (t[-1] - t[0]) / speed  # playback seconds
-    k = int(math.floor(duration * fps + 1e-9))
+    n_frames = duration * fps
+    if not n_frames <= MAX_FRAMES:
+        raise ValueError(f"the replay would have {n_frames:.3g} key frames ({t[-1] - t[0]:g} s of run / "
+                         f"speed {speed:g} x {fps:g} fps); at most {MAX_FRAMES}: raise the speed or lower the fps")
+    k = int(math.floor(n_frames + 1e-9))
     tp = np.arange(k + 1) / fps
     if tp[-1] < duration - 1e-9:
         tp = np.append(tp, duration)
@@ -287,8 +299,9 @@ class _Scene:
         import pinocchio as pin
 
         _check_result(result)
-        if not (math.isfinite(speed) and speed > 0):
-            raise ValueError(f"playback speed must be > 0, got {speed}")
+        lo, hi = SPEED_RANGE
+        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and lo <= speed <= hi):
+            raise ValueError(f"playback speed must be in [{lo:g}, {hi:g}], got {speed!r}")
         self.model = _load_model(result)
         missing = [n for n in self.model.q_names if n not in result.q_names]
         if missing:
@@ -297,8 +310,8 @@ class _Scene:
         self.omega_max = wheel_rate_max(result)
         if fps is None:
             fps = choose_fps(self.omega_max, speed)
-        if not (math.isfinite(fps) and fps > 0):
-            raise ValueError(f"fps must be > 0, got {fps}")
+        if not (isinstance(fps, (int, float)) and math.isfinite(fps) and FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+            raise ValueError(f"fps must be in [{FPS_RANGE[0]:g}, {FPS_RANGE[1]:g}], got {fps!r}")
         self.fps, self.speed = float(fps), float(speed)
         self.times, qs = _resample(result, self.fps, self.speed)
         self.q = qs[:, order]  # model's seed order
@@ -725,6 +738,8 @@ def live_replay(result, speed: float = 1.0, fps: Optional[float] = None, wait: b
     from pinocchio.visualize import MeshcatVisualizer
 
     out = out or sys.stdout
+    if not wait and not (isinstance(timeout, (int, float)) and TIMEOUT_RANGE[0] < timeout <= TIMEOUT_RANGE[1]):
+        raise ValueError(f"timeout must be > {TIMEOUT_RANGE[0]:g} and <= {TIMEOUT_RANGE[1]:g} s, got {timeout!r}")
     if fps is None:
         fps = min(60, choose_fps(wheel_rate_max(result), speed))
     scene = _Scene(result, fps, speed)
@@ -829,16 +844,26 @@ def view(args) -> int:
         Exit status (0). Errors are raised as ValueError/OSError/ImportError,
         which the CLI prints as one line and exits with 2.
     """
-    result = load_run(args.run)
-    speed = float(getattr(args, "speed", 1.0) or 1.0)
+    html = getattr(args, "html", None)
+    if html:
+        from .simulate import check_output_path
+
+        check_output_path(html, "--html")
+        for flag, given in (("--wait", getattr(args, "wait", False)), ("--timeout", getattr(args, "timeout", None))):
+            if given:
+                raise ValueError(f"{flag} applies to the live viewer only, not with --html")
+    elif getattr(args, "wait", False) and getattr(args, "timeout", None) is not None:
+        raise ValueError("--timeout and --wait exclude each other (--wait waits without limit)")
+    speed = float(getattr(args, "speed", 1.0))
     fps = getattr(args, "fps", None)
-    if getattr(args, "html", None):
-        size = export_html(result, args.html, fps=fps, speed=speed)
-        print(f"HTML replay written to {args.html} ({size / 1e6:.2f} MB)")
+    result = load_run(args.run)
+    if html:
+        size = export_html(result, html, fps=fps, speed=speed)
+        print(f"HTML replay written to {html} ({size / 1e6:.2f} MB)")
         if getattr(args, "open", False):
             import webbrowser
 
-            webbrowser.open("file://" + os.path.abspath(args.html), new=2)
+            webbrowser.open("file://" + os.path.abspath(html), new=2)
         return 0
     timeout = getattr(args, "timeout", None)
     live_replay(result, speed=speed, fps=fps, wait=bool(getattr(args, "wait", False)),

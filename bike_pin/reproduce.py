@@ -550,22 +550,49 @@ def readme_validation(facts: dict) -> str:
     return "\n".join(lines)
 
 
+_README_MARKERS = ("<!-- validation:start -->", "<!-- validation:end -->")
+
+
+def check_readme(path) -> str:
+    """The README's text, after checking it exists, is writable and has the validation markers.
+
+    Called before any work, so ``reproduce --readme FILE`` fails at once.
+    """
+    from .simulate import check_output_path
+
+    p = Path(path)
+    if not p.is_file():
+        raise OSError(f"--readme {path}: no such file")
+    check_output_path(p, "--readme")
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise OSError(f"--readme {path}: cannot read it ({exc})") from None
+    a, b = _README_MARKERS
+    if a not in text or b not in text or text.index(a) > text.index(b):
+        raise ValueError(f"--readme {path}: it has no validation block ({a} ... {b})")
+    return text
+
+
 def _refresh_readme(path, facts: dict) -> None:
     p = Path(path)
-    text = p.read_text()
-    a, b = "<!-- validation:start -->", "<!-- validation:end -->"
-    if a in text and b in text:
-        head, rest = text.split(a, 1)
-        _, tail = rest.split(b, 1)
-        from .simulate import atomic_write
+    text = check_readme(p)
+    a, b = _README_MARKERS
+    head, rest = text.split(a, 1)
+    _, tail = rest.split(b, 1)
+    from .simulate import atomic_write
 
-        new = head + a + "\n" + readme_validation(facts) + "\n" + b + tail
-        atomic_write(p, lambda f: f.write(new.encode()))
+    new = head + a + "\n" + readme_validation(facts) + "\n" + b + tail
+    atomic_write(p, lambda f: f.write(new.encode()))
 
 
 def reproduce(out_dir="docs", quiet: bool = False, readme=None) -> int:
     """Write the figures and ``reproduction.md`` into ``out_dir`` (and the README's validation block)."""
+    if readme:
+        check_readme(readme)
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OSError(f"--out {out_dir}: exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
 

@@ -64,38 +64,44 @@ class Interrupted(KeyboardInterrupt):
         self.signame = signal.Signals(signum).name
 
 
-def signals_as_interrupts(signums=None):
-    """Context manager: raise :class:`Interrupted` on SIGTERM (and SIGHUP) in the main thread.
+class signals_as_interrupts:
+    """Context manager: raise :class:`Interrupted` on SIGINT, SIGTERM and SIGHUP (main thread only).
 
     Used by the CLI so that ``kill PID`` stops a run as Ctrl-C does: the
-    computed part is kept and saved.  Restores the previous handlers on exit.
+    computed part is kept and saved.  ``received`` holds the first signal
+    number that arrived (or None).  Restores the previous handlers on exit.
     """
-    import contextlib
-    import signal
-    import threading
 
-    if signums is None:
-        signums = [signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])
+    def __init__(self, signums=None):
+        import signal
 
-    @contextlib.contextmanager
-    def cm():
-        if threading.current_thread() is not threading.main_thread():
-            yield
-            return
-        old = {}
+        if signums is None:
+            signums = [signal.SIGINT, signal.SIGTERM] + ([signal.SIGHUP] if hasattr(signal, "SIGHUP") else [])
+        self.signums = list(signums)
+        self.received: Optional[int] = None
+        self._old: dict = {}
 
-        def handler(signum, frame):
-            raise Interrupted(signum)
+    def _handler(self, signum, frame):
+        if self.received is None:
+            self.received = signum
+        raise Interrupted(signum)
 
-        for sn in signums:
-            old[sn] = signal.signal(sn, handler)
-        try:
-            yield
-        finally:
-            for sn, h in old.items():
-                signal.signal(sn, h)
+    def __enter__(self):
+        import signal
+        import threading
 
-    return cm()
+        if threading.current_thread() is threading.main_thread():
+            for sn in self.signums:
+                self._old[sn] = signal.signal(sn, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        for sn, h in self._old.items():
+            signal.signal(sn, h)
+        self._old.clear()
+        return False
 
 
 def _check_positive(name: str, value, low: float = 0.0, high: float = float("inf")) -> float:
@@ -255,30 +261,109 @@ class SimulationResult:
             # files written before the input work was recorded have no 'work'
             kw["work"] = z["work"] if "work" in z.files else np.full(kw["t"].shape, np.nan)
             names = {k: tuple(str(x) for x in z[k]) for k in ("q_names", "v_names", "tau_names")}
+        _check_loaded(kw, names, info)
         info["segments"] = [tuple(s) for s in info["segments"]]
         return cls(**kw, **names, **info)
+
+
+class ResultFileError(ValueError):
+    """A run file whose arrays or info do not fit together."""
+
+
+_INFO_KEYS = ("status", "message", "success", "t_event", "rhs_evaluations", "wall_time_s", "segments",
+              "projection_correction", "meta")
+
+
+def _check_loaded(kw: dict, names: dict, info) -> None:
+    """Shapes and keys of a loaded run: every array has one row per time stamp."""
+    if not isinstance(info, dict):
+        raise ResultFileError("its 'info' is not a JSON object")
+    missing = [k for k in _INFO_KEYS if k not in info]
+    import dataclasses
+
+    known = {f.name for f in dataclasses.fields(SimulationResult)}
+    extra = [k for k in info if k not in known]
+    if missing or extra:
+        raise ResultFileError(f"its 'info' lacks {missing} / has unknown {extra}")
+    t = kw["t"]
+    if t.ndim != 1:
+        raise ResultFileError(f"t must be 1-D, got shape {t.shape}")
+    N = t.shape[0]
+    widths = {"q": len(names["q_names"]), "qdot": len(names["q_names"]), "v": len(names["v_names"]),
+              "tau": len(names["tau_names"])}
+    for k, w in widths.items():
+        if kw[k].shape != (N, w):
+            raise ResultFileError(f"{k} must have shape ({N}, {w}) for {N} time stamps, got {kw[k].shape}")
+    for k in ("energy", "work", "holonomic_residual", "nonholonomic_residual"):
+        if kw[k].shape != (N,):
+            raise ResultFileError(f"{k} must have shape ({N},), got {kw[k].shape}")
+    if not isinstance(info["status"], str) or not isinstance(info["segments"], list):
+        raise ResultFileError("its status must be a string and its segments a list")
+
+
+def check_output_path(path, what: str = "output") -> str:
+    """Check, before any work, that ``path`` can be written; return it as a string.
+
+    The parent directory must exist (it is never created here) and be
+    writable; ``path`` must not be a directory nor an existing read-only file.
+
+    Raises
+    ------
+    OutputPathError
+        Naming ``what`` (e.g. ``"--out"``) and the user's path.
+    """
+    p = os.fspath(path)
+    if not p:
+        raise OutputPathError(f"{what}: empty file name")
+    directory = os.path.dirname(os.path.abspath(p))
+    if os.path.isdir(p):
+        raise OutputPathError(f"{what} {p}: is a directory, expected a file name")
+    if not os.path.isdir(directory):
+        raise OutputPathError(f"{what} {p}: directory {directory} does not exist")
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise OutputPathError(f"{what} {p}: directory {directory} is not writable")
+    if os.path.exists(p) and not os.access(p, os.W_OK):
+        raise OutputPathError(f"{what} {p}: file exists and is not writable")
+    return p
+
+
+class OutputPathError(OSError):
+    """An output path that cannot be written (checked before the work)."""
 
 
 def atomic_write(path, writer: Callable) -> None:
     """Write ``path`` through ``writer(fileobj)`` into a temporary file, then rename.
 
     A crash or interrupt leaves either the old file or none, never a
-    truncated one.
+    truncated one.  The temporary file has a unique name (``mkstemp``) in the
+    same directory, so concurrent or killed writers never collide; it is
+    removed on any failure.  The directory must exist: a missing one is an
+    error naming ``path``, not silently created.
     """
     path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=directory)
+    if not os.path.isdir(directory):
+        raise OutputPathError(f"cannot write {path}: directory {directory} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix="-" + os.path.basename(path), dir=directory)
+    except OSError as exc:
+        raise OutputPathError(f"cannot write {path}: {exc.strerror or exc}") from None
     # mkstemp creates 0600; give the file the permissions a plain open() would
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)
     try:
-        with os.fdopen(fd, "wb") as f:
-            writer(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                writer(f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except OSError as exc:
+            if isinstance(exc, OutputPathError):
+                raise
+            # name the user's path, not the temporary file
+            raise OutputPathError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         try:
             os.unlink(tmp)
