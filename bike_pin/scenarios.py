@@ -284,6 +284,12 @@ def summarize(result: SimulationResult, scenario: str, model: BicycleModel, sett
     ``units`` gives the unit of every number.
     """
     E = result.energy
+    if result.t.size == 0:  # a run that failed before its first sample
+        return {"scenario": scenario, "params": model.params.name, "status": result.status,
+                "message": result.message, "t_end": 0.0, "wall_time_s": float(result.wall_time_s),
+                "rhs_evaluations": int(result.rhs_evaluations),
+                "segments": [[str(n), float(a), float(b)] for n, a, b in result.segments],
+                **({"settings": dict(settings)} if settings is not None else {})}
     s = {
         "scenario": scenario,
         "params": model.params.name,

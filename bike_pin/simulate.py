@@ -568,12 +568,15 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                 out_t.append(t0); out_y.append(y.copy()); out_law.append(seg.law)
     except _Stop as s:
         status, message = s.status, s.message
-    except KeyboardInterrupt as exc:
-        how = f"by {exc.signame}" if isinstance(exc, Interrupted) else "by the user (SIGINT)"
-        status, message = "interrupted", f"interrupted {how} at t = {cur['t']:.6g} s"
-    except Exception as exc:  # any failure inside the integration ends the run, never escapes
-        status = "failed"
-        message = f"integration failed at t = {cur['t']:.6g} s: {type(exc).__name__}: {exc}"
+    except (KeyboardInterrupt, Exception) as exc:
+        # the time reached: the last accepted step or stored sample (a signal may fall between them)
+        cur["t"] = max(cur["t"], out_t[-1] if out_t else t0)
+        if isinstance(exc, KeyboardInterrupt):
+            how = f"by {exc.signame}" if isinstance(exc, Interrupted) else "by the user (SIGINT)"
+            status, message = "interrupted", f"interrupted {how} at t = {cur['t']:.6g} s"
+        else:  # any failure inside the integration ends the run, never escapes
+            status = "failed"
+            message = f"integration failed at t = {cur['t']:.6g} s: {type(exc).__name__}: {exc}"
     if status != "finished":
         t_event = out_t[-1] if out_t else t0
         if not cur["logged"] and cur["seg"] is not None:
@@ -620,7 +623,7 @@ def _collect(model: BicycleModel, ts, ys, laws) -> dict:
     for i, (t, y, law) in enumerate(zip(ts, ys, laws)):
         try:
             _collect_one(model, data, out, i, t, y, law)
-        except (ModelError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        except Exception as exc:
             # a sample the integrator reached but that cannot be evaluated (e.g. after a
             # failure): keep the samples before it
             for k in out:
