@@ -24,6 +24,7 @@ from .kinematics import update_kinematics
 from .model import BicycleData, BicycleModel, ModelError
 from scipy.linalg.lapack import dposv
 
+from .contracts import StateError, array as _array, check_data
 from .nullspace import _drift_from_data, _fill_A_pin, constraint_matrix, null_space, solve_k
 
 #: Largest holonomic residual ``max |f(q)|`` a configuration given to the public entry points may
@@ -32,8 +33,6 @@ from .nullspace import _drift_from_data, _fill_A_pin, constraint_matrix, null_sp
 ADMISSIBLE_TOL = 1e-8
 
 
-class StateError(ModelError):
-    """A state, input or workspace that does not fit the model (shape, finiteness, admissibility)."""
 
 
 class ReducedTerms:
@@ -156,33 +155,8 @@ class ReducedTerms:
         return self._EF
 
 
-def _array(name: str, x, shape, names=None) -> np.ndarray:
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise StateError(f"{name} must be an array of numbers, got {type(x).__name__}") from None
-    if a.shape != shape:
-        what = f" = {tuple(names)}" if names is not None else ""
-        raise StateError(f"{name} must have shape {shape}{what}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise StateError(f"{name} must be finite, got {a.tolist()}")
-    return a
-
-
 def _check_tau(model: BicycleModel, tau) -> np.ndarray:
     return _array("tau", tau, (model.n_tau,), model.tau_names)
-
-
-def check_data(model: BicycleModel, data: BicycleData) -> None:
-    """Raise :class:`StateError` unless ``data`` is a workspace of a model of ``model``'s structure."""
-    if not isinstance(model, BicycleModel):
-        raise StateError(f"model must be a BicycleModel (bike_pin.build_model), got {type(model).__name__}")
-    if not isinstance(data, BicycleData):
-        raise StateError(f"data must be a BicycleData (model.create_data()), got {type(data).__name__}")
-    if (data.zero_v.shape != (model.nq,) or data.G_pin.shape != (model.nq, model.n_speeds)
-            or len(data.pin_data.oMf) != model.pin_model.nframes):
-        raise StateError("data was created by another model (nq = "
-                         f"{data.zero_v.shape[0]}, expected {model.nq}): use model.create_data()")
 
 
 def _check_state(model: BicycleModel, q, v, tau=None, data=None):

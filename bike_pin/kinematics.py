@@ -21,6 +21,7 @@ from typing import Dict, Optional
 import numpy as np
 import pinocchio as pin
 
+from .contracts import check_data
 from .model import BicycleData, BicycleModel, ModelError
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -81,6 +82,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 def update_kinematics(model: BicycleModel, data: BicycleData, q: np.ndarray) -> None:
     """Forward kinematics, joint Jacobians and frame placements at ``q`` (seed order)."""
+    check_data(model, data)
     pm, pd = model.pin_model, data.pin_data
     pin.computeJointJacobians(pm, pd, model.to_pin(np.asarray(q, dtype=float)))
     pin.updateFramePlacements(pm, pd)
@@ -108,6 +110,12 @@ def holonomic_residual(model: BicycleModel, data: BicycleData, q: np.ndarray,
     Evaluated at :func:`closure_coordinates` (translation-invariant); with
     ``update=False`` the caller's kinematics are used as they are.
     """
+    check_data(model, data)
+    return _residual(model, data, q, update)
+
+
+def _residual(model: BicycleModel, data: BicycleData, q: np.ndarray, update: bool = True) -> np.ndarray:
+    """:func:`holonomic_residual` without the workspace check (Newton's inner loop)."""
     if update:
         pm, pd = model.pin_model, data.pin_data
         pin.framesForwardKinematics(pm, pd, model.to_pin(closure_coordinates(model, q)))
@@ -134,6 +142,7 @@ def wheel_axles(model: BicycleModel, data: BicycleData, q: Optional[np.ndarray] 
     Keys: ``rear``; ``front`` (through the front tree) and ``front_R``
     (through the rear tree: rear frame and steering column).
     """
+    check_data(model, data)
     if q is not None:
         pin.framesForwardKinematics(model.pin_model, data.pin_data, model.to_pin(np.asarray(q, float)))
     return {
@@ -160,6 +169,7 @@ def contact_points(model: BicycleModel, data: BicycleData, q: Optional[np.ndarra
     the rear frame and steering column.  On an admissible configuration all
     three have ``z = 0`` and ``front == front_R``.
     """
+    check_data(model, data)
     if q is not None:
         pin.framesForwardKinematics(model.pin_model, data.pin_data, model.to_pin(np.asarray(q, float)))
     p = model.params
@@ -226,9 +236,10 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
         raise ModelError(f"q must have shape ({model.nq},), got {q.shape}")
     if not np.all(np.isfinite(q)):
         raise ModelError("q must be finite")
+    check_data(model, data)
     dep = np.array([model.idx[n] for n in DEPENDENT_CONFIG])
     tol = residual_tolerance(model, q, tol)
-    r = holonomic_residual(model, data, q)
+    r = _residual(model, data, q)
     err = np.max(np.abs(r))
     for _ in range(max_iter):
         if err <= tol:
@@ -247,7 +258,7 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
         while lam > 1e-4:
             q_try = q.copy()
             q_try[dep] -= lam * step
-            r_try = holonomic_residual(model, data, q_try)
+            r_try = _residual(model, data, q_try)
             e_try = np.max(np.abs(r_try))
             if np.isfinite(e_try) and e_try < err:
                 q, r, err = q_try, r_try, e_try
