@@ -32,7 +32,16 @@ class CLIError(ValueError):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with its errors on ONE line of stderr (exit 2), as every other bad input."""
+    """argparse with its errors on ONE line of stderr (exit 2), as every other bad input.
+
+    Negative numbers in exponent notation (``--atol -1e-9``) are values, not options.
+    """
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        import re
+
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
     def error(self, message):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} -h)\n")

@@ -159,9 +159,9 @@ def _check_tau(model: BicycleModel, tau) -> np.ndarray:
     return _array("tau", tau, (model.n_tau,), model.tau_names)
 
 
-def _check_state(model: BicycleModel, q, v, tau=None, data=None):
+def _check_state(model: BicycleModel, q, v, tau=None, data=None, check_workspace=True):
     """Shapes and finiteness of a state (and the workspace) at a public entry point."""
-    if data is not None:
+    if check_workspace:
         check_data(model, data)
     q = _array("q", q, (model.nq,), model.q_names)
     v = _array("v", v, (model.n_speeds,), model.v_names)
