@@ -59,8 +59,9 @@ STEP_FRACTION = 1.0 / 8.0
 MIN_FPS = 30
 MAX_FPS = 240
 #: Most key frames one replay may have (duration / speed * fps): bounds the HTML file
-#: (about 1 kB a frame) and the live stream before either is produced.
-MAX_FRAMES = 200_000
+#: (about 0.3 kB a frame, so < 100 MB) and the live stream before either is produced.
+#: The longest run (1000 s) at real speed and MAX_FPS fits.
+MAX_FRAMES = 240_000
 #: Valid playback speed factors and explicit frame rates [-, 1/s].
 SPEED_RANGE = (1e-3, 1e3)
 FPS_RANGE = (1.0, 1000.0)
