@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dgesv
 
+from .contracts import check_data
 from .kinematics import LWA, _cross
 from .model import BicycleData, BicycleModel, ModelError
 
@@ -92,6 +93,7 @@ def constraint_matrix(model: BicycleModel, data: BicycleData, q: np.ndarray = No
         Configuration; if omitted, the kinematics already in ``data`` (from
         :func:`bike_pin.kinematics.update_kinematics`) are used.
     """
+    check_data(model, data)
     if q is not None:
         pm, pd = model.pin_model, data.pin_data
         pin.computeJointJacobians(pm, pd, model.to_pin(np.asarray(q, float)))
@@ -156,6 +158,7 @@ def drift(model: BicycleModel, data: BicycleData, q: np.ndarray, qdot: np.ndarra
 
     Leaves ``data`` with the kinematics of ``(q, q_dot, 0)``.
     """
+    check_data(model, data)
     pm, pd = model.pin_model, data.pin_data
     qp = model.to_pin(np.asarray(q, float))
     vp = model.to_pin(np.asarray(qdot, float))

@@ -11,7 +11,14 @@ Integration runs step by step with SciPy's ``OdeSolver`` classes (chosen
 by name), so a run can report progress, stop on events (a fall, a
 controller's own terminal condition), switch controllers at given times
 (the solver restarts at each switch: a segment boundary) and keep what it
-has computed when interrupted with Ctrl-C.
+has computed when interrupted with Ctrl-C (or SIGTERM under
+:class:`signals_as_interrupts`).
+
+Every end of a run is a status, never an exception: ``finished``, ``fell``
+or another terminal event, ``singular``, ``failed`` (any exception inside
+the integration, with its message) and ``interrupted``; an unfinished run
+records the segment that was running and its evaluations.  Arguments are
+checked before any work (:class:`SimulationError`).
 """
 from __future__ import annotations
 
@@ -178,7 +185,8 @@ class SimulationResult:
         configuration (the drift the projection removed) [m, rad].
     status : str
         ``"finished"``, ``"fell"``, ``"interrupted"``, ``"singular"``,
-        ``"failed"`` or a controller's event name.
+        ``"failed"`` or a controller's event name (exit statuses of the CLI:
+        0, 1, 130/143, 1, 3, 1).
     message : str
     success : bool
         True if the run reached its final time.
@@ -444,6 +452,16 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
     Returns
     -------
     SimulationResult
+        Its ``status`` tells how the run ended; a failure or an interrupt
+        inside the integration is a status, not an exception.
+
+    Raises
+    ------
+    SimulationError
+        Bad arguments (checked before any work): unknown method, tolerances
+        out of range (``rtol`` >= 100 eps, ``atol`` >= 1e-15, both <= 0.1),
+        non-positive times or steps, more than :data:`MAX_SAMPLES` samples,
+        an initial state of the wrong shape or not finite.
     """
     if method not in METHODS:
         raise SimulationError(f"unknown integrator {method!r}; valid: {', '.join(METHODS)}")

@@ -298,6 +298,7 @@ def test_api_dynamics_contracts(seed):
     from bike_pin.contracts import StateError
     from bike_pin.dynamics import forward_dynamics, kkt_forward_dynamics
     from bike_pin.kinematics import project_configuration, reference_configuration
+    from bike_pin.nullspace import constraint_matrix, drift
 
     other = bp.build_model("meijaard2007").create_data()
     d = seed.create_data()
@@ -317,6 +318,8 @@ def test_api_dynamics_contracts(seed):
         (lambda: bp.reduced_terms(seed, other, q, v), "data was created by another model"),
         (lambda: project_configuration(seed, other, q), "data was created by another model"),
         (lambda: bp.complete_configuration(seed, other), "data was created by another model"),
+        (lambda: constraint_matrix(seed, other, q), "data was created by another model"),
+        (lambda: drift(seed, other, q, np.zeros(seed.nq)), "data was created by another model"),
         (lambda: bp.reduced_terms(seed, None, q, v), "data must be a BicycleData"),
         (lambda: forward_dynamics(seed, d, q, v, [1.0]), r"tau must have shape \(2,\)"),
         (lambda: kkt_forward_dynamics(seed, d, q, v, [np.inf, 0.0]), "tau must be finite"),
