@@ -299,9 +299,9 @@ def cmd_simulate(args) -> int:
             if isinstance(v, dict) and all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                            for x in v.values()):
                 u = units.get(k)
-                v = ", ".join(f"{n}={x:.6g}" + (f" {u[n]}" if isinstance(u, dict) and n in u else "")
+                v = ", ".join(f"{n}={x:.6g}" + (f" {u[n]}" if isinstance(u, dict) and u.get(n, "-") != "-" else "")
                               for n, x in v.items()) + (f" [{u}]" if isinstance(u, str) else "")
-            elif isinstance(units.get(k), str) and v is not None:
+            elif isinstance(units.get(k), str) and units[k] != "-" and v is not None:
                 v = f"{v} [{units[k]}]"
             print(f"{k}: {v}")
     return exit_status(result.status)

@@ -206,19 +206,22 @@ def resolve_options(scenario: str, opts: dict) -> Dict[str, object]:
             raise ScenarioError(f"option {k} ({o.flag}) does not apply to scenario {scenario!r} "
                                 f"(only to {', '.join(o.scenarios)}); valid: {', '.join(valid)}")
         out[k] = o.check(v)
-    for o in scenario_options(scenario):
-        if o.name not in out:
-            out[o.name] = o.default_for(scenario)
-    return out
+    # in table order, the given value or the scenario's default
+    return {o.name: out[o.name] if o.name in out else o.default_for(scenario) for o in scenario_options(scenario)}
 
 
 def add_arguments(parser, float_type) -> None:
     """Add every scenario option to an argparse parser (help lists scenarios, defaults and range)."""
     for o in OPTIONS:
+        def show(v):
+            if v is None:
+                return "none"
+            return str(v).lower() if o.kind == "bool" else f"{v:g}" if o.kind == "float" else str(v)
+
         if isinstance(o.default, dict):
-            d = ", ".join(f"{s}: {v:g}" for s, v in o.default.items())
+            d = ", ".join(f"{s}: {show(v)}" for s, v in o.default.items())
         else:
-            d = str(o.default).lower() if o.kind == "bool" else f"{o.default:g}" if o.kind == "float" else o.default
+            d = show(o.default)
         scen = "all scenarios" if o.scenarios == ALL else ", ".join(o.scenarios)
         text = f"{o.help}; {scen}; default {d}"
         if o.kind == "bool":
@@ -244,7 +247,7 @@ def _opt(opts: dict, name: str, fallback=None):
 SUMMARY_UNITS = {
     "t_end": "s", "max_holonomic_residual": "m (centre gap) or 1 (axle misalignment)",
     "max_nonholonomic_residual": "m/s", "energy_initial": "J", "energy_final": "J", "work_inputs": "J",
-    "max_energy_balance_error": "J", "wall_time_s": "s", "rhs_evaluations": "1",
+    "max_energy_balance_error": "J", "wall_time_s": "s", "rhs_evaluations": "-",
     "peak_input_torques": "N m", "speed_at_switch": "m/s", "final_speed": "m/s",
     "pole_placement_gain": "N m per (rad, rad/s)", "radius_measured": "m", "radius_expected": "m",
     "yaw_rate_measured": "rad/s", "yaw_rate_desired": "rad/s", "mass_centre_height": "m", "y_d": "m",
@@ -253,7 +256,7 @@ SUMMARY_UNITS = {
 _SETTING_UNITS = {"speed": "m/s", "roll_rate": "rad/s", "steer_rate": "rad/s", "duration": "s",
                   "amplitude": "rad", "frequency": "Hz", "switch_time": "s", "steer_kp": "1/s^2",
                   "steer_kd": "1/s", "feedforward": "-", "initial_steer": "rad", "yaw_rate": "rad/s",
-                  "track_time": "s", "y_d": "m", "roll_law": "-", "rtol": "1", "atol": "m, rad, rad/s"}
+                  "track_time": "s", "y_d": "m", "roll_law": "-", "rtol": "-", "atol": "m, rad, rad/s"}
 
 
 def _coord_unit(name: str) -> str:
