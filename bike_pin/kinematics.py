@@ -13,6 +13,12 @@ equivalent set of five holonomic constraints ``f(q) = 0``:
 The seed's f4, f5 compare the x and z world components of the two axle
 directions instead; both sets have the same zero set near the upright
 configuration, and the frame-relative one stays well conditioned at any yaw.
+
+The closure is invariant to a common planar translation of both trees, so
+it is evaluated with ``(x_r, y_r)`` subtracted from both wheels' planar
+positions (:func:`closure_coordinates`): its round-off does not grow with the
+distance travelled (a 1000 s run 4.5 km from the origin keeps ``|f| <= 1e-12``,
+``tests/test_hardening.py``).
 """
 from __future__ import annotations
 
