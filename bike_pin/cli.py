@@ -60,6 +60,8 @@ def _eig_pairs(ev) -> list:
 
 def _dump(obj) -> str:
     def default(o):
+        if hasattr(o, "geometry") and hasattr(o, "name"):  # a resolved BicycleParams
+            return o.name
         if isinstance(o, np.ndarray):
             return o.tolist()
         if isinstance(o, (np.floating, np.integer)):
@@ -242,7 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     def params_arg(sp, default="seed"):
         sp.add_argument("--params", default=default,
-                        help="preset name (seed, meijaard2007) or TOML file (default: %(default)s)")
+                        help="preset name (seed, meijaard2007), TOML file, or bicycleparameters:NAME[+RIDER] "
+                             "(a bicycle shipped with bicycleparameters, or of --bp-data) (default: %(default)s)")
+        sp.add_argument("--bp-data", metavar="DIR", default=None,
+                        help="bicycleparameters data directory (bicycles/NAME/RawData, riders/RIDER/RawData) "
+                             "for --params bicycleparameters:NAME+RIDER")
+        sp.add_argument("--lean-rider", action="store_true",
+                        help="with a bicycleparameters rider: split it at the hips, upper body on a lean hinge")
 
     sp = sub.add_parser("linearize", help="Eq. 10 matrices about upright motion at one speed")
     params_arg(sp)
@@ -309,16 +317,43 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _show_parameter_warnings() -> None:
+    """Parameter warnings: each once per run, one line on stderr (``bike-pin: warning: ...``)."""
+    from .params import ParameterWarning
+
+    previous = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ParameterWarning):
+            print(f"bike-pin: warning: {message}", file=sys.stderr)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+    warnings.simplefilter("once", ParameterWarning)
+
+
+def _resolve_params_arg(args) -> None:
+    """``bicycleparameters:`` specs (with ``--bp-data``, ``--lean-rider``) become parameters once, here."""
+    spec = getattr(args, "params", None)
+    bp_data, lean = getattr(args, "bp_data", None), getattr(args, "lean_rider", False)
+    if spec is None and (bp_data or lean):
+        raise CLIError("--bp-data / --lean-rider need --params bicycleparameters:NAME[+RIDER]")
+    if spec is not None and (str(spec).startswith("bicycleparameters:") or bp_data or lean):
+        from .params import resolve_params
+
+        args.params = resolve_params(spec, bp_data=bp_data, lean_rider=lean)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
     parser = build_parser()
     args = parser.parse_args(argv)
-    from .params import InertiaWarning
-
-    warnings.simplefilter("ignore", InertiaWarning)
+    _show_parameter_warnings()
     try:
+        _resolve_params_arg(args)
         return args.func(args)
     except KeyboardInterrupt:
         print("bike-pin: interrupted", file=sys.stderr)

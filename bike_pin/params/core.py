@@ -23,85 +23,17 @@ from typing import Callable, Mapping, Optional, Tuple
 
 import numpy as np
 
+from . import validation as _v
+from .validation import InertiaWarning, ParameterError, ParameterWarning
+
 Vector3 = Tuple[float, float, float]
 Matrix3 = Tuple[Vector3, Vector3, Vector3]
-
-#: Relative tolerance for symmetry / positive semi-definiteness checks of
-#: inertia tensors; printed tables carry 3-4 significant digits.
-_INERTIA_RTOL = 1e-9
-
-
-class ParameterError(ValueError):
-    """A parameter value is non-physical or malformed."""
-
 
 class UnknownPresetError(KeyError):
     """The requested preset name is not in :data:`PRESETS`."""
 
     def __str__(self) -> str:  # KeyError quotes its message; keep it readable
         return str(self.args[0])
-
-
-class InertiaWarning(UserWarning):
-    """An inertia tensor violates the triangle inequality (an idealized body)."""
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _positive(name: str, value: float) -> float:
-    v = _finite(name, value)
-    if v <= 0.0:
-        raise ParameterError(f"{name} must be > 0, got {v!r}")
-    return v
-
-
-def _vector3(name: str, value) -> Vector3:
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise ParameterError(f"{name} must be a sequence of 3 numbers, got {value!r}") from None
-    if len(items) != 3:
-        raise ParameterError(f"{name} must have 3 entries (x, y, z), got {len(items)}")
-    return tuple(_finite(f"{name}[{i}]", x) for i, x in enumerate(items))  # type: ignore[return-value]
-
-
-def _inertia(name: str, value) -> Matrix3:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a 3x3 matrix of numbers, got {value!r}") from None
-    if arr.shape != (3, 3):
-        raise ParameterError(f"{name} must have shape (3, 3), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
-    scale = max(float(np.max(np.abs(arr))), 1e-300)
-    if not np.allclose(arr, arr.T, rtol=0.0, atol=_INERTIA_RTOL * scale):
-        raise ParameterError(f"{name} must be symmetric, got {arr.tolist()}")
-    eig = np.linalg.eigvalsh(arr)
-    if eig[0] < -_INERTIA_RTOL * scale:
-        raise ParameterError(
-            f"{name} must be positive semi-definite, got eigenvalues {eig.tolist()}"
-        )
-    # Triangle inequality on the principal moments: I1 + I2 >= I3.  A thin
-    # rod or the seed's rider, diag(20, 0, 0), violates it -- an idealization,
-    # so warn rather than refuse.
-    e = np.clip(eig, 0.0, None)
-    if e[0] + e[1] < e[2] * (1.0 - 1e-9):
-        warnings.warn(
-            f"{name} violates the triangle inequality (principal moments "
-            f"{e.tolist()}); accepted as an idealized body",
-            InertiaWarning,
-            stacklevel=4,
-        )
-    return tuple(tuple(float(x) for x in row) for row in arr)  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -125,9 +57,9 @@ class Geometry:
     head_angle: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "wheelbase", _positive("geometry.wheelbase", self.wheelbase))
-        object.__setattr__(self, "trail", _finite("geometry.trail", self.trail))
-        a = _finite("geometry.head_angle", self.head_angle)
+        object.__setattr__(self, "wheelbase", _v.length("geometry.wheelbase", self.wheelbase, True))
+        object.__setattr__(self, "trail", _v.length("geometry.trail", self.trail))
+        a = _v.number("geometry.head_angle", self.head_angle)
         if not 0.0 < a < math.pi / 2:
             raise ParameterError(f"geometry.head_angle must be in (0, pi/2) rad, got {a!r}")
         object.__setattr__(self, "head_angle", a)
@@ -175,9 +107,11 @@ class Wheel:
     inertia_axial: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _positive("wheel.radius", self.radius))
-        object.__setattr__(self, "mass", _positive("wheel.mass", self.mass))
-        _inertia("wheel.inertia", self.inertia_matrix)
+        object.__setattr__(self, "radius", _v.length("wheel.radius", self.radius, True))
+        object.__setattr__(self, "mass", _v.mass("wheel.mass", self.mass))
+        for f in ("inertia_diametral", "inertia_axial"):
+            object.__setattr__(self, f, _v.number(f"wheel.{f}", getattr(self, f)))
+        _v.inertia("wheel.inertia", self.inertia_matrix)
 
     @property
     def inertia_matrix(self) -> np.ndarray:
@@ -207,9 +141,9 @@ class Body:
     inertia: Matrix3
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", _positive("body.mass", self.mass))
-        object.__setattr__(self, "com", _vector3("body.com", self.com))
-        object.__setattr__(self, "inertia", _inertia("body.inertia", self.inertia))
+        object.__setattr__(self, "mass", _v.mass("body.mass", self.mass))
+        object.__setattr__(self, "com", _v.point("body.com", self.com))
+        object.__setattr__(self, "inertia", _v.inertia("body.inertia", self.inertia))
 
     @property
     def inertia_matrix(self) -> np.ndarray:
@@ -243,10 +177,10 @@ class Rider:
     hinge: Vector3
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", _positive("rider.mass", self.mass))
-        object.__setattr__(self, "com", _vector3("rider.com", self.com))
-        object.__setattr__(self, "inertia", _inertia("rider.inertia", self.inertia))
-        object.__setattr__(self, "hinge", _vector3("rider.hinge", self.hinge))
+        object.__setattr__(self, "mass", _v.mass("rider.mass", self.mass))
+        object.__setattr__(self, "com", _v.point("rider.com", self.com))
+        object.__setattr__(self, "inertia", _v.inertia("rider.inertia", self.inertia))
+        object.__setattr__(self, "hinge", _v.point("rider.hinge", self.hinge, what="the lean hinge"))
 
     @property
     def inertia_matrix(self) -> np.ndarray:
@@ -282,13 +216,17 @@ class BicycleParams:
     gravity: float = 9.81
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "gravity", _positive("gravity", self.gravity))
+        if not isinstance(self.name, str):
+            raise ParameterError(f"name must be a string, got {type(self.name).__name__} ({self.name!r})")
+        object.__setattr__(self, "gravity", _v.check_gravity(self.gravity))
         for fname, typ in (("geometry", Geometry), ("rear_wheel", Wheel), ("front_wheel", Wheel),
                            ("rear_frame", Body), ("front_frame", Body)):
             if not isinstance(getattr(self, fname), typ):
                 raise ParameterError(f"{fname} must be a {typ.__name__}, got {type(getattr(self, fname)).__name__}")
         if self.rider is not None and not isinstance(self.rider, Rider):
             raise ParameterError(f"rider must be a Rider or None, got {type(self.rider).__name__}")
+        for msg in _v.plausibility(self):
+            _v.warn(msg)
 
     # -- fingerprints --------------------------------------------------------
     @property
@@ -430,9 +368,13 @@ def get_preset(name: str) -> BicycleParams:
         factory = PRESETS[name]
     except KeyError:
         raise UnknownPresetError(
-            f"unknown parameter preset {name!r}; valid presets: {', '.join(sorted(PRESETS))}"
+            f"unknown parameter preset {name!r}; valid presets: {', '.join(sorted(PRESETS))} "
+            "(or a TOML file, or bicycleparameters:NAME)"
         ) from None
-    return factory()
+    # presets are curated: their idealizations (the seed's rider) are documented, not warned about
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ParameterWarning)
+        return factory()
 
 
 # ---------------------------------------------------------------------------
@@ -447,6 +389,30 @@ _SECTIONS = {
     "front_frame": (Body, {"mass", "com", "inertia"}),
     "rider": (Rider, {"mass", "com", "inertia", "hinge"}),
 }
+
+
+def _section_message(section: str, msg: str) -> str:
+    """``body.mass must ...`` -> ``[rear_frame] mass must ...``: name the section, not the class."""
+    for prefix in ("body.", "wheel.", "rider.", "geometry."):
+        if msg.startswith(prefix):
+            return f"[{section}] {msg[len(prefix):]}"
+    return f"[{section}] {msg}"
+
+
+def build_section(section: str, cls, kwargs: Mapping):
+    """``cls(**kwargs)`` with its errors and warnings naming ``section`` (e.g. ``[rear_frame] mass``)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ParameterWarning)
+        try:
+            obj = cls(**kwargs)
+        except ParameterError as exc:
+            raise ParameterError(_section_message(section, str(exc))) from None
+    for w in caught:
+        if issubclass(w.category, ParameterWarning):
+            warnings.warn(_section_message(section, str(w.message)), w.category, stacklevel=3)
+        else:  # pragma: no cover - not ours: pass on unchanged
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return obj
 
 
 def params_from_dict(data: Mapping, name: str = "custom") -> BicycleParams:
@@ -466,7 +432,10 @@ def params_from_dict(data: Mapping, name: str = "custom") -> BicycleParams:
         raise ParameterError(
             f"unknown top-level key(s) {sorted(unknown)}; expected {sorted(allowed_top)}"
         )
-    kwargs: dict = {"name": str(data.get("name", name)), "gravity": data.get("gravity", 9.81)}
+    nm = data.get("name", name)
+    if not isinstance(nm, str):
+        raise ParameterError(f"name must be a string, got {type(nm).__name__} ({nm!r})")
+    kwargs: dict = {"name": nm, "gravity": data.get("gravity", 9.81)}
     for section, (cls, keys) in _SECTIONS.items():
         if section not in data:
             if section == "rider":
@@ -482,16 +451,7 @@ def params_from_dict(data: Mapping, name: str = "custom") -> BicycleParams:
             raise ParameterError(f"[{section}] is missing key(s) {sorted(missing)}")
         if extra:
             raise ParameterError(f"[{section}] has unknown key(s) {sorted(extra)}; expected {sorted(keys)}")
-        try:
-            kwargs[section] = cls(**{k: table[k] for k in keys})
-        except ParameterError as exc:
-            # name the section rather than the generic dataclass prefix
-            msg = str(exc)
-            for prefix in ("body.", "wheel.", "rider.", "geometry."):
-                if msg.startswith(prefix):
-                    msg = msg[len(prefix):]
-                    break
-            raise ParameterError(f"[{section}] {msg}") from None
+        kwargs[section] = build_section(section, cls, {k: table[k] for k in keys})
     return BicycleParams(**kwargs)
 
 
@@ -517,11 +477,33 @@ def load_params(path) -> BicycleParams:
     return params_from_dict(data, name=p.stem)
 
 
-def resolve_params(spec) -> BicycleParams:
-    """A :class:`BicycleParams` from a preset name, a TOML path, or an instance."""
+def resolve_params(spec, bp_data=None, lean_rider: bool = False) -> BicycleParams:
+    """A :class:`BicycleParams` from a preset name, a TOML path, a bicycleparameters spec or an instance.
+
+    Parameters
+    ----------
+    spec : BicycleParams or str
+        An instance (returned as is), a preset name (:data:`PRESETS`), a
+        ``.toml`` file, or ``bicycleparameters:NAME[+RIDER]``
+        (:mod:`bike_pin.params.bicycleparameters`).
+    bp_data : path, optional
+        bicycleparameters data directory for ``bicycleparameters:NAME+RIDER``.
+    lean_rider : bool
+        With a bicycleparameters rider: split it at the hips onto a lean hinge.
+    """
     if isinstance(spec, BicycleParams):
+        if bp_data is not None or lean_rider:
+            raise ParameterError("bp_data / lean_rider apply to bicycleparameters:NAME specs only")
         return spec
+    if not isinstance(spec, (str, Path)):
+        raise ParameterError(f"params must be a preset name, a TOML path or BicycleParams, got {type(spec).__name__}")
     s = str(spec)
+    if s.startswith("bicycleparameters:"):
+        from .bicycleparameters import resolve_spec  # the importer sits beside this module, above it
+
+        return resolve_spec(s, bp_data, lean_rider)
+    if bp_data is not None or lean_rider:
+        raise ParameterError(f"--bp-data / --lean-rider apply to --params bicycleparameters:NAME only, not {s!r}")
     if s in PRESETS:
         return get_preset(s)
     if s.endswith(".toml") or Path(s).exists():
