@@ -27,7 +27,7 @@ import numpy as np
 
 from .dynamics import reduced_terms
 from .kinematics import project_configuration, reference_configuration
-from .linear import FD_STEP, LinearModel, linearize, stable_intervals
+from .linear import FD_STEP, LinearModel, linearize, mode_sweep, open_loop_mode_sweep, stable_intervals
 from .model import BicycleModel, build_model
 
 EXCLUDED = "psi_r and psi_r_dot excluded: psi_r is cyclic and its speed decouples at upright (zero eigenvalues)"
@@ -226,6 +226,8 @@ def _open_loop(model: BicycleModel):
     def eig(v):
         return lin.eigenvalues(v, include_cyclic=False)
 
+    eig.lin = lin
+    eig.sweep = lambda speeds: open_loop_mode_sweep(lin, speeds)
     return eig
 
 
@@ -301,8 +303,15 @@ def stability_analysis(params, speeds, controller: str = "open") -> dict:
         ``params, controller, speeds, eigenvalues`` (N arrays of complex,
         sorted by real part), ``stable_intervals`` (``[v_lo, v_hi]`` refined
         to 1e-10 m/s, ``None`` for an end outside the range),
-        ``excluded_modes``; IO controllers add ``output_poles`` and
-        ``zero_dynamics`` (N arrays each).
+        ``excluded_modes``; with two or more speeds ``modes`` (branches
+        tracked across speed: ``name`` -- ``weave``, ``capsize``, ``caster``,
+        ``lean`` for the open loop, ``mode k`` for a closed loop -- and
+        ``eigenvalues`` per speed), ``critical_speeds`` (mode -> zero
+        crossings of its real part) and ``crossings``
+        (:class:`~bike_pin.linear.ModeSweep`); the stable intervals come
+        from those crossings, so a window narrower than the grid step is
+        found.  IO controllers add ``output_poles`` and ``zero_dynamics``
+        (N arrays each).
     """
     from .control.gains import GainError
 
@@ -318,10 +327,19 @@ def stability_analysis(params, speeds, controller: str = "open") -> dict:
     def max_re(v):
         return float(np.max(eig(v).real))
 
-    intervals = stable_intervals(max_re, speeds) if speeds.size > 1 else (
-        [[None, None]] if max_re(speeds[0]) < 0 else [])
+    if speeds.size > 1:
+        # modes tracked across speed; each branch's zero crossings refined (bike_pin.linear.mode_sweep)
+        sweep = eig.sweep(speeds) if hasattr(eig, "sweep") else mode_sweep(eig, speeds)
+        intervals = sweep.stable_intervals
+    else:
+        sweep = None
+        intervals = [[None, None]] if max_re(speeds[0]) < 0 else []
     out = {"params": model.params.name, "controller": controller, "speeds": speeds,
            "eigenvalues": evs, "stable_intervals": intervals, "excluded_modes": EXCLUDED}
+    if sweep is not None:
+        out["modes"] = sweep.modes()
+        out["critical_speeds"] = sweep.critical_speeds()
+        out["crossings"] = sweep.crossings
     if hasattr(eig, "modes"):
         modes = [eig.modes(v) for v in speeds]
         out["output_poles"] = [md["output"] for md in modes]

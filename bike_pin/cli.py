@@ -104,6 +104,9 @@ def cmd_stability(args) -> int:
     out = {"params": res["params"], "controller": res["controller"], "speeds": speeds,
            "eigenvalues": [_eig_pairs(ev) for ev in res["eigenvalues"]],
            "stable_intervals": res["stable_intervals"], "excluded_modes": res["excluded_modes"]}
+    for key in ("modes", "critical_speeds"):
+        if key in res:
+            out[key] = res[key]
     if args.json:
         print(_dump(out))
     else:
@@ -116,6 +119,8 @@ def cmd_stability(args) -> int:
             lo_s = f"from the start of the range ({speeds[0]:g} m/s)" if lo is None else f"from {lo:.10f} m/s"
             hi_s = f"to the end of the range ({speeds[-1]:g} m/s)" if hi is None else f"to {hi:.10f} m/s"
             print(f"stable {lo_s} {hi_s}")
+        for mode, vs in res.get("critical_speeds", {}).items():
+            print(f"{mode}: real part crosses zero at {', '.join(f'{v:.10f}' for v in vs)} m/s")
         if args.plot:
             print(f"plot written to {args.plot}")
     return 0

@@ -28,6 +28,11 @@ def _ylim(values: np.ndarray, floor: float) -> float:
     return max(floor, min(float(np.percentile(vals, 99.5)) * 1.15, 60.0))
 
 
+#: Mode colours as in bicycleparameters' ``plot_eigenvalues_vs_speed`` (weave blue, capsize red,
+#: caster green), the rider's lean mode purple; unnamed modes take the default cycle.
+MODE_COLOURS = {"weave": "blue", "capsize": "red", "caster": "green", "lean": "purple"}
+
+
 def plot_eigenvalues(res: dict, path, title: str = None) -> None:
     """Real and imaginary parts of the eigenvalues against speed (seed Fig. 3, 4, 5b, 6).
 
@@ -35,8 +40,11 @@ def plot_eigenvalues(res: dict, path, title: str = None) -> None:
     (bottom), one dot per eigenvalue and speed (no lines, so that branches
     that cross or swap are not joined wrongly).  Stable intervals are shaded
     and their ends (the critical speeds) marked and labelled.  If ``res``
-    carries ``zero_dynamics`` (input-output linearized loops) those
-    eigenvalues are drawn in red and the output poles in blue.
+    carries ``modes`` (branches tracked across speed, named), each branch is
+    a line coloured by its mode (:data:`MODE_COLOURS`, after
+    bicycleparameters' ``plot_eigenvalues_vs_speed``) and labelled in the
+    legend.  If ``res`` carries ``zero_dynamics`` (input-output linearized
+    loops) those eigenvalues are drawn in red and the output poles in blue.
 
     Parameters
     ----------
@@ -57,6 +65,18 @@ def plot_eigenvalues(res: dict, path, title: str = None) -> None:
         groups = [("output poles (designed)", op, "C0"), ("zero dynamics", zd, "C3")]
     fig, (ax_re, ax_im) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True)
     single = speeds.size == 1
+    named = "modes" in res and "zero_dynamics" not in res and not single
+    if named:
+        groups = []
+        seen = set()
+        for k, mode in enumerate(res["modes"]):
+            e = np.array([complex(a, b) for a, b in mode["eigenvalues"]])
+            nm = mode["name"]
+            colour = MODE_COLOURS.get(nm, f"C{(k + 4) % 10}")
+            lab = None if nm in seen else nm
+            seen.add(nm)
+            ax_re.plot(speeds, e.real, color=colour, lw=1.4, label=lab)
+            ax_im.plot(speeds, e.imag, color=colour, lw=1.4)
     for label, e, colour in groups:
         x = np.repeat(speeds[:, None], e.shape[1], axis=1)
         kw = dict(ls="none", color=colour, label=label)
@@ -64,6 +84,7 @@ def plot_eigenvalues(res: dict, path, title: str = None) -> None:
         ax_re.plot(x.ravel(), e.real.ravel(), **kw)
         kw["label"] = None
         ax_im.plot(x.ravel(), e.imag.ravel(), **kw)
+    n_label = 0
     for lo, hi in res.get("stable_intervals", []):
         a = speeds[0] if lo is None else lo
         b = speeds[-1] if hi is None else hi
@@ -73,8 +94,11 @@ def plot_eigenvalues(res: dict, path, title: str = None) -> None:
             if end is not None:
                 for ax in (ax_re, ax_im):
                     ax.axvline(end, color="green", lw=0.8, ls="--")
+                # staggered, so that the two ends of a narrow window stay readable
                 ax_re.annotate(f"{end:.4f} m/s", (end, 1.0), xycoords=("data", "axes fraction"),
-                               xytext=(3, -12), textcoords="offset points", fontsize=8, color="darkgreen")
+                               xytext=(3, -12 - 11 * (n_label % 2)), textcoords="offset points", fontsize=8,
+                               color="darkgreen")
+                n_label += 1
     for ax in (ax_re, ax_im):
         ax.axhline(0, color="k", lw=0.6)
         ax.grid(alpha=0.3)
