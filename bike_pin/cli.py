@@ -233,6 +233,26 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
+def cmd_compare_bicycles(args) -> int:
+    from .reports.bicycles import compare_bicycles, markdown, to_json
+
+    rows = compare_bicycles()
+    if args.out:
+        from .simulate import atomic_write
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        text = markdown(rows)
+        atomic_write(out / "bicycles.md", lambda f: f.write(text.encode()))
+    if args.json:
+        print(_dump({"bicycles": to_json(rows), "out": str(Path(args.out) / "bicycles.md") if args.out else None}))
+    elif args.out:
+        print(f"comparison of {len(rows)} bicycles written to {Path(args.out) / 'bicycles.md'}")
+    else:
+        print(markdown(rows))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
@@ -313,6 +333,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_sensitivity)
+
+    sp = sub.add_parser("compare-bicycles",
+                        help="every bicycle shipped with bicycleparameters: bike_pin's linear model beside its own")
+    sp.add_argument("--out", default=None, help="write DIR/bicycles.md (e.g. --out docs); else print it")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_compare_bicycles)
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")
