@@ -24,6 +24,7 @@ from typing import Optional
 import numpy as np
 
 from .control import SteeringGaitLaw, design_pole_placement, make_io_law
+from .control.limits import limit_torques
 from .kinematics import complete_configuration
 from .linear import linearize
 from .model import build_model
@@ -49,17 +50,42 @@ def _initial_state(model, opts):
 
 
 def _propulsion_segments(model, opts):
+    """The gait segment, its gain designed on this bicycle's own linearization (Eq. 13 at v = 0)."""
+    from .control.gains import GainError
+    from .control.pole_placement import SEED_POLES
+
     if not model.has_rider:
-        raise ScenarioError(f"propulsion needs a leaning rider; params {model.params.name!r} have none")
+        raise ScenarioError(f"propulsion balances with the rider's lean, but params {model.params.name!r} have no "
+                            "lean hinge (no [rider] section; for a bicycleparameters rider use NAME+RIDER "
+                            "--bp-data DIR --lean-rider)")
     lin = linearize(model)
-    K = design_pole_placement(lin)
+    try:
+        K = design_pole_placement(lin)
+    except GainError as exc:
+        raise ScenarioError(f"cannot design the balancing gain for {model.params.name!r} "
+                            f"(poles {SEED_POLES} on its linearization at v = 0): {exc}") from None
     gait = SteeringGaitLaw(model, K, amplitude=float(_opt(opts, "amplitude")),
                            frequency=float(_opt(opts, "frequency")), Kp=float(_opt(opts, "steer_kp")),
                            Kd=float(_opt(opts, "steer_kd")), feedforward=bool(_opt(opts, "feedforward")))
     switch = float(_opt(opts, "switch_time"))
     if switch <= 0:
         raise ScenarioError(f"--switch-time must be > 0, got {switch}")
-    return [Segment(switch, gait, "gait")], K
+    return [Segment(switch, limit_torques(model, gait), "gait")], K
+
+
+def _gain_design(model, K) -> dict:
+    """How the gains were designed for this bicycle, and the speed the stabilization needs."""
+    from .analysis import critical_speeds
+    from .control.pole_placement import POLE_STATE, SEED_POLES
+
+    lin = linearize(model)
+    try:
+        v_c = critical_speeds(lin)["io-phi-rho"]["v_c"]
+    except (ValueError, KeyError):
+        v_c = None
+    return {"method": "pole placement (Eq. 13) on this bicycle's own linearization at v = 0",
+            "poles": list(SEED_POLES), "state": list(POLE_STATE),
+            "io_phi_rho_critical_speed": v_c}
 
 
 def _speed(model, v):
@@ -75,6 +101,22 @@ def _finish(model, res, scenario, opts, K):
     s["final_speed"] = float(V[-1])
     s["max_abs"] = _max_abs(res)
     s["pole_placement_gain"] = K.tolist()
+    s["peak_torques"] = {f"tau_{n}": float(np.max(np.abs(res.tau[:, i]))) if res.tau.size else 0.0
+                         for i, n in enumerate(model.tau_names)}
+    design = _gain_design(model, K)
+    s["gain_design"] = design
+    v_c = design["io_phi_rho_critical_speed"]
+    sp = s["speed_at_switch"]
+    if v_c is None:
+        s["stabilization_note"] = "io-phi-rho has no critical speed in 0-10 m/s for this bicycle"
+    elif sp is not None and sp < v_c:
+        s["stabilization_note"] = (f"the gait reached {sp:.4g} m/s, below this bicycle's io-phi-rho critical "
+                                   f"speed {v_c:.4g} m/s: the stabilization after the switch cannot hold")
+    elif sp is None:
+        s["stabilization_note"] = (f"the run ended ({s['status']}) before the switch to io-phi-rho "
+                                   f"(critical speed {v_c:.4g} m/s for this bicycle)")
+    else:
+        s["stabilization_note"] = f"speed at the switch {sp:.4g} m/s is above the io-phi-rho critical speed {v_c:.4g} m/s"
     s["settings"] = {o: _opt(opts, o) for o in ("amplitude", "frequency", "switch_time", "steer_kp",
                                                   "steer_kd", "feedforward", "initial_steer", "roll_rate")}
     return s
@@ -88,7 +130,7 @@ def run_propulsion(params=None, progress=None, **opts):
     duration = float(_opt(opts, "duration", 20.0))
     if duration <= segs[0].t_end:
         raise ScenarioError(f"--duration ({duration}) must exceed --switch-time ({segs[0].t_end})")
-    segs.append(Segment(duration, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
+    segs.append(Segment(duration, limit_torques(model, make_io_law(model, "io-phi-rho")), "io-phi-rho"))
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
                    progress=progress, meta={"scenario": "propulsion", "params": model.params.name})
     return res, _finish(model, res, "propulsion", opts, K)
@@ -101,8 +143,9 @@ def _path_run(model, opts, scenario, reference, default_duration, progress=None)
     duration = float(_opt(opts, "duration", default_duration))
     if not segs[0].t_end < track < duration:
         raise ScenarioError(f"need switch_time < track_time < duration, got {segs[0].t_end}, {track}, {duration}")
-    segs.append(Segment(track, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
-    segs.append(Segment(duration, make_io_law(model, "io-phi-rho", reference=reference), scenario))
+    segs.append(Segment(track, limit_torques(model, make_io_law(model, "io-phi-rho")), "io-phi-rho"))
+    segs.append(Segment(duration, limit_torques(model, make_io_law(model, "io-phi-rho", reference=reference)),
+                        scenario))
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
                    meta={"scenario": scenario, "params": model.params.name}, progress=progress)
     return res, K

@@ -103,6 +103,9 @@ def _quiet():
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*std_dev==0.*")
         warnings.filterwarnings("ignore", category=RuntimeWarning)
+        # yeadon uses numpy.matrix
+        warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
         yield
 
 

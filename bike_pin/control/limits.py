@@ -1,0 +1,75 @@
+"""Input limits: a run that asks for an absurd torque ends, with its own status.
+
+A controller designed on a linear model can demand any torque; on a real
+bicycle with a real rider the linear design may be far outside what a human
+can produce (e.g. the Browser with Jason's measured upper body leaning,
+whose balance by lean alone needs lean angles beyond a radian for a 0.1 rad/s
+roll-rate kick).  :func:`limit_torques` wraps a law so that the run stops --
+status ``torque_limit``, never an exception -- where a torque reaches its
+bound, instead of "finishing" with 1e5 N m of lean torque.
+
+The bounds are generous: they flag the absurd, not the merely strenuous.
+"""
+from __future__ import annotations
+
+from typing import Dict, Optional
+
+import numpy as np
+
+from ..dynamics import reduced_terms
+from ..model import BicycleModel
+from ..simulate import TerminalEvent
+from .gains import GainError
+
+#: Largest torque a run may ask for, per input [N m].  Steer: ~4x an adult's steering strength
+#: (~50 N m at the handlebars); the seed's propulsion peaks at 22 N m.  Lean: ~5x a seated adult's
+#: trunk lateral-flexion strength (~150-200 N m); the seed's idealized rider peaks at 600 N m.
+TORQUE_LIMITS: Dict[str, float] = {"delta": 200.0, "rho": 1000.0}
+
+
+class TorqueLimitedLaw:
+    """``law`` unchanged, plus a terminal event where ``|tau_i|`` reaches ``limits[i]``.
+
+    The event evaluates the law once per integrator step (not per
+    right-hand side), so it costs a fraction of a step.
+
+    Parameters
+    ----------
+    model : BicycleModel
+    law : callable ``(t, q, v, terms) -> tau``
+    limits : dict, optional
+        Input name -> bound [N m]; default :data:`TORQUE_LIMITS`.
+    """
+
+    def __init__(self, model: BicycleModel, law, limits: Optional[Dict[str, float]] = None):
+        lim = dict(TORQUE_LIMITS if limits is None else limits)
+        for k, val in lim.items():
+            if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
+                raise GainError(f"torque limit for {k!r} must be a positive number [N m], got {val!r}")
+        self.law = law
+        self.model = model
+        self.limits = np.array([lim.get(n, np.inf) for n in model.tau_names], dtype=float)
+        self._data = model.create_data()
+        names = ", ".join(f"|tau_{n}| = {b:g} N m" for n, b in zip(model.tau_names, self.limits) if np.isfinite(b))
+        self.events = list(getattr(law, "events", ())) + [
+            TerminalEvent("torque_limit", self._margin,
+                          "the controller asked for more torque than a rider can give (" + names +
+                          ") at t = {t:.6g} s")]
+
+    def _margin(self, t, q, v) -> float:
+        terms = reduced_terms(self.model, self._data, q, v)
+        tau = np.asarray(self.law(t, q, v, terms), dtype=float)
+        return float(1.0 - np.max(np.abs(tau) / self.limits))
+
+    def __call__(self, t, q, v, terms):
+        return self.law(t, q, v, terms)
+
+    def __getattr__(self, name):  # the wrapped law's attributes (K, outputs, ...) stay visible
+        if name in ("law", "model", "limits", "_data", "events"):
+            raise AttributeError(name)
+        return getattr(self.law, name)
+
+
+def limit_torques(model: BicycleModel, law, limits: Optional[Dict[str, float]] = None) -> TorqueLimitedLaw:
+    """``law`` with a ``torque_limit`` terminal event (see :class:`TorqueLimitedLaw`)."""
+    return TorqueLimitedLaw(model, law, limits)
