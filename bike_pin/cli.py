@@ -349,19 +349,29 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _show_parameter_warnings() -> None:
-    """Parameter warnings: each once per run, one line on stderr (``bike-pin: warning: ...``)."""
+    """Parameter warnings: each once per run (a fresh record per :func:`main`), one line on stderr.
+
+    ``bike-pin: warning: ...``; other warnings keep Python's default display.
+    """
     from .params import ParameterWarning
 
     previous = warnings.showwarning
+    if getattr(previous, "_bike_pin", False):  # main() called again in one process
+        previous = previous._previous
+    shown = set()
 
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, ParameterWarning):
-            print(f"bike-pin: warning: {message}", file=sys.stderr)
+            text = str(message)
+            if text not in shown:
+                shown.add(text)
+                print(f"bike-pin: warning: {text}", file=sys.stderr)
         else:
             previous(message, category, filename, lineno, file, line)
 
+    show._bike_pin, show._previous = True, previous
     warnings.showwarning = show
-    warnings.simplefilter("once", ParameterWarning)
+    warnings.simplefilter("always", ParameterWarning)
 
 
 def _resolve_params_arg(args) -> None:

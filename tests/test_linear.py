@@ -165,3 +165,52 @@ def test_eigenvalue_api(models):
     assert np.sum(np.abs(ev) < 1e-6) == 2
     assert L.eigenvalues(1.0, include_cyclic=False).shape == (6,)
     assert L.cyclic_coupling() == 0.0
+
+
+# ---------------------------------------------------------------------------
+# Modes tracked across speed, zero crossings refined (windows narrower than the grid)
+# ---------------------------------------------------------------------------
+from bike_pin.linear import mode_sweep, name_modes, open_loop_mode_sweep, track_eigenvalues  # noqa: E402
+
+
+def test_tracking_follows_crossing_branches():
+    """Two real branches that cross (v and 1 - v) stay continuous, not re-sorted at the crossing."""
+    def eig(v):
+        return np.array([v - 0.5, 0.5 - v, -3.0 + 0j]) + 0j
+
+    B = track_eigenvalues(eig, np.linspace(0, 1, 11))
+    for j in range(3):
+        d = np.diff(B[:, j].real)
+        assert np.all(np.abs(d - d[0]) < 1e-12)  # straight lines
+
+
+def test_window_narrower_than_the_grid_is_found():
+    """A branch dipping below zero on (0.99, 1.01) between grid speeds 0.5 apart."""
+    def eig(v):
+        return np.array([(v - 1.0) ** 2 - 1e-4 + 0j, -1.0 + 0j])
+
+    sw = mode_sweep(eig, np.arange(0.0, 3.01, 0.5))
+    (lo, hi), = sw.stable_intervals
+    assert lo == pytest.approx(0.99, abs=1e-9) and hi == pytest.approx(1.01, abs=1e-9)
+    assert [c["direction"] for c in sw.crossings] == ["stabilizes", "destabilizes"]
+
+
+def test_mode_sweep_agrees_with_the_grid_method_and_names_the_modes(lin_meijaard):
+    sw = open_loop_mode_sweep(lin_meijaard, np.arange(0, 10.0001, 0.5))
+    (lo, hi), = sw.stable_intervals
+    assert lo == pytest.approx(WEAVE_BENCH, abs=1e-6) and hi == pytest.approx(CAPSIZE_BENCH, abs=1e-6)
+    assert sorted(set(sw.names)) == ["capsize", "caster", "weave"] and sw.names.count("weave") == 2
+    crit = sw.critical_speeds()
+    assert crit == {"weave": [pytest.approx(lo)], "capsize": [pytest.approx(hi)]}
+    # at 6 m/s: the weave oscillates, the caster is the fastest real mode, the capsize the slow one
+    ev = lin_meijaard.eigenvalues(6.0, include_cyclic=False)
+    names = name_modes(lin_meijaard, 6.0, ev)
+    caster = ev[names.index("caster")]
+    capsize = ev[names.index("capsize")]
+    assert caster.real < -10 and abs(capsize.real) < 0.1 and all(abs(ev[i].imag) > 1 for i, n in
+                                                                 enumerate(names) if n == "weave")
+
+
+def test_seed_modes_include_the_riders_lean(models):
+    sw = open_loop_mode_sweep(linearize(models["seed"]), np.arange(0, 10.0001, 0.5))
+    assert sw.names.count("lean") == 2 and {"weave", "capsize", "caster"} <= set(sw.names)
