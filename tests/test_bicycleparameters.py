@@ -321,12 +321,33 @@ def test_cli_browser_jason_leaning(tmp_path):
              "--lean-rider", "--json", "--quiet")
     assert "Traceback" not in r.stderr, r.stderr
     s = json.loads(r.stdout)
-    from bike_pin.control.limits import TORQUE_LIMITS
+    from bike_pin.control.limits import torque_limits
 
+    lim = torque_limits(build_model(_quiet_import("Browser", "Jason", BP_DATA, lean_rider=True).params))
+    assert lim["rho"] == pytest.approx(20 * 9.81 * 48.83 * 0.3278, rel=0.01)
     assert s["status"] in ("finished", "fell", "torque_limit", "steer_runaway", "input_singular")
     for n in ("delta", "rho"):
-        assert s["peak_torques"][f"tau_{n}"] <= TORQUE_LIMITS[n] * (1 + 1e-6)
+        assert s["peak_torques"][f"tau_{n}"] <= lim[n] * (1 + 1e-6)
     assert s["gain_design"]["io_phi_rho_critical_speed"] > 0
     assert "stabilization_note" in s
     if s["status"] != "finished":
         assert s["message"] and s["t_end"] < 20.0
+
+
+def test_from_a_bicycle_object_and_the_plot(tmp_path):
+    """The Python route from a bicycleparameters ``Bicycle``; the stability plot coloured by mode."""
+    import bicycleparameters as bp
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        bike = bp.Bicycle("Benchmark", pathToData=str(bpc.shipped_data_dir()))
+        p = from_bicycleparameters(bike)
+    assert p.name == "Benchmark" and p == _quiet_import("Benchmark").params
+    with pytest.raises(ParameterError, match="leaning rider needs"):
+        from_bicycleparameters(bike, lean_rider=True)
+    f = tmp_path / "ev.png"
+    r = _cli("stability", "--params", "bicycleparameters:Benchmark", "--speeds", "0:10:0.1", "--plot", str(f))
+    assert r.returncode == 0 and f.stat().st_size > 10_000, r.stderr
+    assert "weave: real part crosses zero at 4.29227982" in r.stdout

@@ -21,10 +21,26 @@ from ..model import BicycleModel
 from ..simulate import TerminalEvent
 from .gains import GainError
 
-#: Largest torque a run may ask for, per input [N m].  Steer: ~4x an adult's steering strength
-#: (~50 N m at the handlebars); the seed's propulsion peaks at 22 N m.  Lean: ~5x a seated adult's
-#: trunk lateral-flexion strength (~150-200 N m); the seed's idealized rider peaks at 600 N m.
-TORQUE_LIMITS: Dict[str, float] = {"delta": 200.0, "rho": 1000.0}
+#: Largest steer torque a run may ask for [N m]: ~10x an adult's steering strength at the
+#: handlebars (~50 N m); the seed's propulsion runs peak at 22-125 N m.
+STEER_TORQUE_LIMIT = 500.0
+#: Largest lean torque, in units of the torque that holds the rider's upper body horizontal
+#: against gravity (``m_ri g |com - hinge|``: 196 N m for the seed's rider, 157 N m for Jason's
+#: measured upper body).  Twenty of those (3.9e3 / 3.2e3 N m) is far beyond any human (a seated
+#: adult's trunk lateral-flexion strength is ~150-200 N m) and flags the absurd (the 1.6e5 N m of a
+#: mis-designed run), not the strenuous: the seed's idealized rider (I_xx = 20 kg m^2) asks for up to
+#: 1.8e3 N m in runs that finish and 3.2e3 N m in its last moments before a fall.
+LEAN_TORQUE_FACTOR = 20.0
+
+
+def torque_limits(model: BicycleModel) -> Dict[str, float]:
+    """Input name -> largest admissible ``|tau|`` [N m] for this bicycle and rider (see the constants)."""
+    out = {"delta": STEER_TORQUE_LIMIT}
+    r = model.params.rider
+    if r is not None:
+        arm = float(np.linalg.norm(np.subtract(r.com, r.hinge)))
+        out["rho"] = LEAN_TORQUE_FACTOR * r.mass * model.params.gravity * max(arm, 1e-3)
+    return out
 
 
 class TorqueLimitedLaw:
@@ -38,11 +54,11 @@ class TorqueLimitedLaw:
     model : BicycleModel
     law : callable ``(t, q, v, terms) -> tau``
     limits : dict, optional
-        Input name -> bound [N m]; default :data:`TORQUE_LIMITS`.
+        Input name -> bound [N m]; default :func:`torque_limits` of ``model``.
     """
 
     def __init__(self, model: BicycleModel, law, limits: Optional[Dict[str, float]] = None):
-        lim = dict(TORQUE_LIMITS if limits is None else limits)
+        lim = dict(torque_limits(model) if limits is None else limits)
         for k, val in lim.items():
             if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
                 raise GainError(f"torque limit for {k!r} must be a positive number [N m], got {val!r}")
