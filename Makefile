@@ -25,6 +25,7 @@ bench: $(STAMP)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/bike-pin reproduce --out docs --readme README.md
+	$(VENV)/bin/bike-pin compare-bicycles --out docs
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

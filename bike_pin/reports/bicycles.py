@@ -173,8 +173,9 @@ def markdown(rows: List[dict]) -> str:
                          f"{e['max_rel_diff']:.1e} |")
     worst = max(max(e["max_rel_diff"] for e in r["eigenvalues"]) for r in rows)
     worst_speed = max((d for r in rows for d in r["rel_diff"].values() if d is not None), default=0.0)
-    lines += ["", f"Largest relative difference: eigenvalues {worst:.1e}, critical speeds {worst_speed:.1e}. "
-              "A dash: no crossing in 0-10 m/s (Yellowrev's capsize mode stays stable).", ""]
+    none = [f"{r['name']} ({k})" for r in rows for k in ("weave", "capsize") if r["bike_pin"][k] is None]
+    lines += ["", f"Largest relative difference: eigenvalues {worst:.1e}, critical speeds {worst_speed:.1e}."
+              + (f" A dash: no such crossing in 0-10 m/s ({', '.join(none)})." if none else ""), ""]
     return "\n".join(lines)
 
 
