@@ -226,3 +226,14 @@ def test_cli_implausible_parameter_file_warns_once(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("bike-pin: warning: geometry.trail = 0.6 m is far outside"), lines
+
+
+def test_a_stored_preset_loads_without_warnings():
+    """A run stores its parameters as a table; the seed's documented idealization is not re-warned."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ParameterWarning)
+        assert params_from_dict(get_preset("seed").to_dict()) == get_preset("seed")
+    d = get_preset("seed").to_dict()
+    d["gravity"] = 9.8
+    with pytest.warns(InertiaWarning):  # not the preset any more: the file's values are checked as given
+        params_from_dict(d)

@@ -415,6 +415,17 @@ def build_section(section: str, cls, kwargs: Mapping):
     return obj
 
 
+def _same_values(a, b) -> bool:
+    """Equal nested tables, lists and tuples alike, numbers compared exactly (bools are not numbers)."""
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return set(a) == set(b) and all(_same_values(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same_values(x, y) for x, y in zip(a, b))
+    if isinstance(a, (bool, str)) or isinstance(b, (bool, str)):
+        return type(a) is type(b) and a == b
+    return a == b
+
+
 def params_from_dict(data: Mapping, name: str = "custom") -> BicycleParams:
     """Build parameters from a nested mapping (the TOML schema).
 
@@ -435,6 +446,8 @@ def params_from_dict(data: Mapping, name: str = "custom") -> BicycleParams:
     nm = data.get("name", name)
     if not isinstance(nm, str):
         raise ParameterError(f"name must be a string, got {type(nm).__name__} ({nm!r})")
+    if nm in PRESETS and _same_values(data, get_preset(nm).to_dict()):
+        return get_preset(nm)  # a curated preset stored as a table (e.g. in a saved run): no warnings
     kwargs: dict = {"name": nm, "gravity": data.get("gravity", 9.81)}
     for section, (cls, keys) in _SECTIONS.items():
         if section not in data:
