@@ -176,6 +176,7 @@ def test_impossible_or_mistyped_values_are_errors(section, key, value, match):
     ("rear_frame", "com", [0.3, 0.05, 0.5], r"\[rear_frame\] com is \+0.05 m to the side"),
     (None, "gravity", 1.62, r"gravity = 1.62 m/s\^2 is not the Earth's"),
 ])
+@pytest.mark.filterwarnings("ignore::bike_pin.params.ParameterWarning")  # the other warnings a change may cause
 def test_suspicious_values_are_warnings_naming_the_field(section, key, value, match):
     with pytest.warns(ParameterWarning, match=match):
         p = params_from_dict(_set(_seed_dict(), section, key, value))
