@@ -158,6 +158,7 @@ def _set(d, section, key, value):
     ("front_wheel", "mass", 0, r"\[front_wheel\] mass must be > 0"),
     ("rear_frame", "inertia", [[1, 0, 2], [0, 1, 0], [2, 0, 1]], r"\[rear_frame\] inertia must be positive semi-definite"),
     (None, "gravity", "9.81", r"gravity must be a number, got a string"),
+    ("rider", "mass", 0.001, r"\[rider\] inertia: radius of gyration .* = 141 m .* do not fit one body"),
     (None, "name", 3, r"name must be a string"),
 ])
 def test_impossible_or_mistyped_values_are_errors(section, key, value, match):
@@ -175,6 +176,7 @@ def test_impossible_or_mistyped_values_are_errors(section, key, value, match):
     ("rider", "hinge", [0.3, 0.0, 1.5], r"rider.com is below rider.hinge"),
     ("rear_frame", "com", [0.3, 0.05, 0.5], r"\[rear_frame\] com is \+0.05 m to the side"),
     (None, "gravity", 1.62, r"gravity = 1.62 m/s\^2 is not the Earth's"),
+    ("rear_frame", "mass", 3.0, r"\[rear_frame\] inertia: radius of gyration .* = 1.91 m is large"),
 ])
 @pytest.mark.filterwarnings("ignore::bike_pin.params.ParameterWarning")  # the other warnings a change may cause
 def test_suspicious_values_are_warnings_naming_the_field(section, key, value, match):

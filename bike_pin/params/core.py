@@ -112,6 +112,7 @@ class Wheel:
         for f in ("inertia_diametral", "inertia_axial"):
             object.__setattr__(self, f, _v.number(f"wheel.{f}", getattr(self, f)))
         _v.inertia("wheel.inertia", self.inertia_matrix)
+        _v.gyration("wheel.inertia", self.mass, self.inertia_matrix)
 
     @property
     def inertia_matrix(self) -> np.ndarray:
@@ -144,6 +145,7 @@ class Body:
         object.__setattr__(self, "mass", _v.mass("body.mass", self.mass))
         object.__setattr__(self, "com", _v.point("body.com", self.com))
         object.__setattr__(self, "inertia", _v.inertia("body.inertia", self.inertia))
+        _v.gyration("body.inertia", self.mass, self.inertia)
 
     @property
     def inertia_matrix(self) -> np.ndarray:
@@ -180,6 +182,7 @@ class Rider:
         object.__setattr__(self, "mass", _v.mass("rider.mass", self.mass))
         object.__setattr__(self, "com", _v.point("rider.com", self.com))
         object.__setattr__(self, "inertia", _v.inertia("rider.inertia", self.inertia))
+        _v.gyration("rider.inertia", self.mass, self.inertia)
         object.__setattr__(self, "hinge", _v.point("rider.hinge", self.hinge, what="the lean hinge"))
 
     @property

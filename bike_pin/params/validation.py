@@ -71,6 +71,9 @@ PLAUSIBLE = {
     # diametral over axial: 1/2 for a flat wheel (perpendicular-axis theorem), more for a wide one
     "wheel_diametral_ratio": (0.45, 0.8),
     "lateral": 1e-3,  # [m] lateral offset of a mass centre or hinge
+    # [m] radius of gyration sqrt(I_max / m) of one body: 0.3 m for a wheel, 0.36 m for Meijaard's rear
+    # frame with rider, 0.71 m for the seed's idealized rider
+    "gyration": 1.5,
     "gravity": (9.76, 9.84),  # [m/s^2] the Earth's surface
 }
 
@@ -190,6 +193,22 @@ def inertia(name: str, value) -> Tuple[Tuple[float, ...], ...]:
         warn(f"{name} violates the triangle inequality (principal moments {e.tolist()}); accepted as an "
              "idealized body", InertiaWarning)
     return tuple(tuple(float(x) for x in row) for row in arr)  # type: ignore[return-value]
+
+
+def gyration(name: str, mass_kg: float, tensor) -> None:
+    """The radius of gyration ``sqrt(I_max / m)`` of a body: beyond 10 m an error, beyond 1.5 m a warning.
+
+    A 1 g rider with 20 kg m^2 of inertia (141 m) is no body; it fails deep in a run otherwise.
+    """
+    I_max = float(np.max(np.linalg.eigvalsh(np.asarray(tensor, dtype=float))))
+    r = math.sqrt(max(I_max, 0.0) / mass_kg)
+    if r > LIMITS["length"]:
+        raise ParameterError(f"{name}: radius of gyration sqrt(I_max / m) = {r:.3g} m (I_max = {I_max:g} kg m^2, "
+                             f"m = {mass_kg:g} kg) is beyond {LIMITS['length']:g} m: inertia and mass do not fit "
+                             "one body")
+    if r > PLAUSIBLE["gyration"]:
+        warn(f"{name}: radius of gyration sqrt(I_max / m) = {r:.3g} m is large for a bicycle body "
+             f"(plausible up to {PLAUSIBLE['gyration']:g} m)")
 
 
 def _outside(value: float, bounds: Tuple[float, float]) -> bool:
