@@ -153,6 +153,8 @@ def _eig_pairs(ev) -> list:
 
 def _dump(obj) -> str:
     def default(o):
+        if hasattr(o, "geometry") and hasattr(o, "name"):  # a resolved BicycleParams
+            return o.name
         if isinstance(o, np.ndarray):
             return o.tolist()
         if isinstance(o, (np.floating, np.integer)):
@@ -197,6 +199,9 @@ def cmd_stability(args) -> int:
     out = {"params": res["params"], "controller": res["controller"], "speeds": speeds,
            "eigenvalues": [_eig_pairs(ev) for ev in res["eigenvalues"]],
            "stable_intervals": res["stable_intervals"], "excluded_modes": res["excluded_modes"]}
+    for key in ("modes", "critical_speeds"):
+        if key in res:
+            out[key] = res[key]
     if args.json:
         print(_dump(out))
     else:
@@ -209,6 +214,8 @@ def cmd_stability(args) -> int:
             lo_s = f"from the start of the range ({speeds[0]:g} m/s)" if lo is None else f"from {lo:.10f} m/s"
             hi_s = f"to the end of the range ({speeds[-1]:g} m/s)" if hi is None else f"to {hi:.10f} m/s"
             print(f"stable {lo_s} {hi_s}")
+        for mode, vs in res.get("critical_speeds", {}).items():
+            print(f"{mode}: real part crosses zero at {', '.join(f'{v:.10f}' for v in vs)} m/s")
         if args.plot:
             print(f"plot written to {args.plot}")
     return 0
@@ -354,6 +361,26 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
+def cmd_compare_bicycles(args) -> int:
+    from .reports.bicycles import compare_bicycles, markdown, to_json
+
+    rows = compare_bicycles()
+    if args.out:
+        from .simulate import atomic_write
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        text = markdown(rows)
+        atomic_write(out / "bicycles.md", lambda f: f.write(text.encode()))
+    if args.json:
+        print(_dump({"bicycles": to_json(rows), "out": str(Path(args.out) / "bicycles.md") if args.out else None}))
+    elif args.out:
+        print(f"comparison of {len(rows)} bicycles written to {Path(args.out) / 'bicycles.md'}")
+    else:
+        print(markdown(rows))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
@@ -374,7 +401,13 @@ def build_parser() -> argparse.ArgumentParser:
         shown = default if default is not None else "per scenario: " + ", ".join(
             f"{k} {v}" for k, v in DEFAULT_PARAMS.items())
         sp.add_argument("--params", default=default,
-                        help=f"preset name (seed, meijaard2007) or TOML file (default: {shown})")
+                        help="preset name (seed, meijaard2007), TOML file, or bicycleparameters:NAME[+RIDER] "
+                             f"(a bicycle shipped with bicycleparameters, or of --bp-data) (default: {shown})")
+        sp.add_argument("--bp-data", metavar="DIR", default=None,
+                        help="bicycleparameters data directory (bicycles/NAME/RawData, riders/RIDER/RawData) "
+                             "for --params bicycleparameters:NAME+RIDER")
+        sp.add_argument("--lean-rider", action="store_true",
+                        help="with a bicycleparameters rider: split it at the hips, upper body on a lean hinge")
 
     sp = sub.add_parser("linearize", help="Eq. 10 matrices about upright motion at one speed")
     params_arg(sp)
@@ -444,6 +477,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_sensitivity)
 
+    sp = sub.add_parser("compare-bicycles",
+                        help="every bicycle shipped with bicycleparameters: bike_pin's linear model beside its own")
+    sp.add_argument("--out", default=None, help="write DIR/bicycles.md (e.g. --out docs); else print it")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_compare_bicycles)
+
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--readme", help="also refresh the validation table of this existing README "
@@ -451,6 +490,44 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_reproduce)
     return p
+
+
+def _show_parameter_warnings() -> None:
+    """Parameter warnings: each once per run (a fresh record per :func:`main`), one line on stderr.
+
+    ``bike-pin: warning: ...``; other warnings keep Python's default display.
+    """
+    from .params import ParameterWarning
+
+    previous = warnings.showwarning
+    if getattr(previous, "_bike_pin", False):  # main() called again in one process
+        previous = previous._previous
+    shown = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, ParameterWarning):
+            text = str(message)
+            if text not in shown:
+                shown.add(text)
+                print(f"bike-pin: warning: {text}", file=sys.stderr)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    show._bike_pin, show._previous = True, previous
+    warnings.showwarning = show
+    warnings.simplefilter("always", ParameterWarning)
+
+
+def _resolve_params_arg(args) -> None:
+    """``bicycleparameters:`` specs (with ``--bp-data``, ``--lean-rider``) become parameters once, here."""
+    spec = getattr(args, "params", None)
+    bp_data, lean = getattr(args, "bp_data", None), getattr(args, "lean_rider", False)
+    if spec is None and (bp_data or lean):
+        raise CLIError("--bp-data / --lean-rider need --params bicycleparameters:NAME[+RIDER]")
+    if spec is not None and (str(spec).startswith("bicycleparameters:") or bp_data or lean):
+        from .params import resolve_params
+
+        args.params = resolve_params(spec, bp_data=bp_data, lean_rider=lean)
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -476,10 +553,9 @@ def _main(argv) -> int:
     matplotlib.use("Agg")
     parser = build_parser()
     args = parser.parse_args(argv)
-    from .params import InertiaWarning
-
-    warnings.simplefilter("ignore", InertiaWarning)
+    _show_parameter_warnings()
     try:
+        _resolve_params_arg(args)
         return args.func(args)
     except KeyboardInterrupt:
         raise

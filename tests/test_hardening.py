@@ -193,9 +193,8 @@ def test_param_file_bad_input(capsys, tmp_path, old, new, match):
     _param_case(capsys, tmp_path, old, new, match)
 
 
-@pytest.mark.xfail(strict=True, reason="needs the params validation layer (realbikes branch)")
 @pytest.mark.parametrize("old, new, match", PARAM_FILE_CASES_PARAMS_LAYER)
-def test_param_file_needs_validation_layer(capsys, tmp_path, old, new, match):
+def test_param_file_validation_layer(capsys, tmp_path, old, new, match):
     _param_case(capsys, tmp_path, old, new, match)
 
 
