@@ -16,3 +16,12 @@ from .linear import LinearModel, linearize, stable_intervals
 from .simulate import Segment, SimulationResult, TerminalEvent, simulate
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # bike_pin.sweep is re-exported lazily: it imports Dask, which plain runs do not need
+    if name == "sweep":
+        from .studies import sweep
+
+        return sweep
+    raise AttributeError(f"module 'bike_pin' has no attribute {name!r}")

@@ -226,6 +226,84 @@ def cmd_sensitivity(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from . import scenarios
+    from .studies.sweep import SweepError, load_table, parse_grid, parse_ranges, sweep
+
+    if args.grid and (args.samples is not None or args.range):
+        raise SweepError("give either --grid or --samples with --range, not both")
+    if not args.grid and args.samples is None:
+        raise SweepError("give --grid NAME=A:B:STEP ... or --samples N --seed S --range NAME=A:B ...")
+    if args.scheduler and args.workers is not None:
+        raise SweepError("give either --workers or --scheduler, not both")
+    fixed = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
+    grid = parse_grid(args.scenario, args.grid) if args.grid else None
+    ranges = parse_ranges(args.scenario, args.range) if args.range else None
+    swept = set(grid or {}) | set(ranges or {})
+    both = sorted(swept & set(fixed))
+    if both:
+        raise SweepError(f"{', '.join(both)} both swept and fixed")
+    show = not args.quiet and sys.stderr.isatty()
+    try:
+        table = sweep(args.scenario, args.params, grid=grid, samples=args.samples, seed=args.seed,
+                      ranges=ranges, fixed=fixed, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                      progress=show)
+    except KeyboardInterrupt:
+        n = len(load_table(args.out))
+        print(f"bike-pin: interrupted; {n} finished points are stored in {args.out}: "
+              "rerun the same command to resume", file=sys.stderr)
+        return 130
+    summary = dict(table.attrs["summary"])
+    if args.plot:
+        from .studies.maps import plot_gait_map
+
+        for name in table["params"].unique():
+            sub = table[table["params"] == name]
+            path = args.plot
+            if table["params"].nunique() > 1:
+                p = Path(args.plot)
+                path = str(p.with_name(f"{p.stem}-{Path(str(name)).stem}{p.suffix}"))
+            plot_gait_map(sub, path)
+            summary.setdefault("plots", []).append(path)
+    if args.json:
+        summary["table"] = table.to_dict(orient="records")
+        print(_dump(_nan_to_none(summary)))
+    else:
+        print(f"sweep of {args.scenario}: {summary['points']} points, {summary['computed']} computed, "
+              f"{summary['resumed']} resumed, {summary['failed']} did not finish "
+              f"({summary['lost']} lost to workers, rerun to compute them), {summary['wall_s']:.1f} s; "
+              f"table in {args.out}")
+        cols = [c for c in ("params", *swept, "status", "speed_at_switch", "final_speed", "peak_tau_rho",
+                            "stabilized") if c in table.columns]
+        print(table[cols].to_string(index=False))
+        for p in summary.get("plots", []):
+            print(f"plot written to {p}")
+    return 0 if summary["lost"] == 0 else 1
+
+
+def _nan_to_none(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_nan_to_none(v) for v in obj]
+    if isinstance(obj, (np.floating,)):
+        return _nan_to_none(float(obj))
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    return obj
+
+
+def cmd_gait_maps(args) -> int:
+    from .studies.gait_maps import generate
+
+    return generate(args.out, resolution=args.resolution, workers=args.workers, scheduler=args.scheduler,
+                    cache=args.cache, real_params=args.real_params, quiet=args.quiet)
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
@@ -300,6 +378,39 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_sensitivity)
+
+    sp = sub.add_parser("sweep", help="run a scenario over a grid or Latin-hypercube samples of its options, "
+                                      "on a Dask cluster; resumable Parquet table")
+    sp.add_argument("scenario", help="free | propulsion | circle | lane-change")
+    sp.add_argument("--params", action="append",
+                    help="parameter set (preset or TOML file); repeat for several (default: the scenario's)")
+    sp.add_argument("--grid", action="append", default=[], metavar="NAME=A:B:STEP",
+                    help="sweep an option over an inclusive grid (or NAME=V1,V2,...); repeat for a product")
+    sp.add_argument("--samples", type=int, help="number of Latin-hypercube samples (with --seed and --range)")
+    sp.add_argument("--seed", type=int, help="seed of the Latin-hypercube samples")
+    sp.add_argument("--range", action="append", default=[], metavar="NAME=A:B",
+                    help="sample an option within [A, B]; repeat for more dimensions")
+    sp.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
+    sp.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    sp.add_argument("--out", required=True, help="sweep directory (Parquet dataset DIR/points; resumable)")
+    sp.add_argument("--plot", help="write a gait map (PNG) over the first two swept settings")
+    sp.add_argument("--json", action="store_true",
+                    help="one JSON object: points, computed, resumed, failed, wall_s, table")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    scenarios.add_arguments(sp, _finite_float)
+    sp.set_defaults(func=cmd_sweep)
+
+    sp = sub.add_parser("gait-maps", help="regenerate docs/gait_maps.md and its figures (sweeps on Dask)")
+    sp.add_argument("--out", default="docs", help="output directory (default: %(default)s)")
+    sp.add_argument("--resolution", type=int, default=20,
+                    help="grid points per axis (default: %(default)s, 400-point maps)")
+    sp.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
+    sp.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    sp.add_argument("--cache", help="sweep directory kept between runs (default: OUT/gait_maps_data)")
+    sp.add_argument("--real-params", default=None,
+                    help="parameter set of the real bicycle with a leaning rider (preset or TOML file)")
+    sp.add_argument("--quiet", action="store_true")
+    sp.set_defaults(func=cmd_gait_maps)
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")

@@ -141,14 +141,17 @@ def build_model(params) -> BicycleModel:
 
     Parameters
     ----------
-    params : BicycleParams or str
+    params : BicycleParams or str or BicycleModel
         A parameter set, a preset name (``"seed"``, ``"meijaard2007"``) or
-        the path of a TOML parameter file.
+        the path of a TOML parameter file; a model built before is returned
+        as it is (models are immutable: a sweep's workers reuse theirs).
 
     Returns
     -------
     BicycleModel
     """
+    if isinstance(params, BicycleModel):
+        return params
     params = resolve_params(params)
     text = urdf_string(params)
     pm = pin.buildModelFromXML(text)

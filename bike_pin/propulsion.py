@@ -23,7 +23,7 @@ from typing import Optional
 
 import numpy as np
 
-from .control import SteeringGaitLaw, design_pole_placement, make_io_law
+from .control import SteeringGaitLaw, design_pole_placement, make_io_law, saturate, saturation_summary
 from .kinematics import complete_configuration
 from .linear import linearize
 from .model import build_model
@@ -66,6 +66,17 @@ def _speed(model, v):
     return -model.params.rear_wheel.radius * v[model.v_names.index("psi_r")]
 
 
+def _limits(opts) -> dict:
+    """``max_steer_torque``, ``max_lean_torque`` [N m] of ``opts`` (None: no limit)."""
+    return {k: _opt(opts, k) for k in ("max_steer_torque", "max_lean_torque")}
+
+
+def _limited(model, segs, opts):
+    """Every law of the schedule with the torque limits of ``opts`` (none by default)."""
+    lims = _limits(opts)
+    return [Segment(s.t_end, saturate(model, s.law, **lims), s.name) for s in segs]
+
+
 def _finish(model, res, scenario, opts, K):
     s = summarize(res, scenario, model)
     V = -model.params.rear_wheel.radius * res.speed("psi_r")
@@ -77,6 +88,8 @@ def _finish(model, res, scenario, opts, K):
     s["pole_placement_gain"] = K.tolist()
     s["settings"] = {o: _opt(opts, o) for o in ("amplitude", "frequency", "switch_time", "steer_kp",
                                                   "steer_kd", "feedforward", "initial_steer", "roll_rate")}
+    s["torque_limits"] = _limits(opts)
+    s["saturation"] = saturation_summary(res.t, res.tau, res.tau_names, **_limits(opts))
     return s
 
 
@@ -89,8 +102,10 @@ def run_propulsion(params=None, progress=None, **opts):
     if duration <= segs[0].t_end:
         raise ScenarioError(f"--duration ({duration}) must exceed --switch-time ({segs[0].t_end})")
     segs.append(Segment(duration, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
+    segs = _limited(model, segs, opts)
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
-                   progress=progress, meta={"scenario": "propulsion", "params": model.params.name})
+                   progress=progress, meta={"scenario": "propulsion", "params": model.params.name,
+                                            "torque_limits": _limits(opts)})
     return res, _finish(model, res, "propulsion", opts, K)
 
 
@@ -103,8 +118,10 @@ def _path_run(model, opts, scenario, reference, default_duration, progress=None)
         raise ScenarioError(f"need switch_time < track_time < duration, got {segs[0].t_end}, {track}, {duration}")
     segs.append(Segment(track, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
     segs.append(Segment(duration, make_io_law(model, "io-phi-rho", reference=reference), scenario))
+    segs = _limited(model, segs, opts)
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
-                   meta={"scenario": scenario, "params": model.params.name}, progress=progress)
+                   meta={"scenario": scenario, "params": model.params.name, "torque_limits": _limits(opts)},
+                   progress=progress)
     return res, K
 
 

@@ -48,6 +48,8 @@ OPTIONS: Tuple[Option, ...] = (
     Option("y_d", -3.0, "lane-change: target lateral position y_d [m]"),
     Option("roll_law", "steady", "circle: roll for the yaw rate, 'steady' (nonlinear "
            "steady turn) or 'eq19' (the seed's Eq. 19)", "choice:steady,eq19"),
+    Option("max_steer_torque", None, "limit of the steer torque |tau_delta| of every law [N m] (default: none)"),
+    Option("max_lean_torque", None, "limit of the lean torque |tau_rho| of every law [N m] (default: none)"),
     Option("rtol", 1e-9, "integrator relative tolerance"),
     Option("atol", 1e-10, "integrator absolute tolerance"),
 )

@@ -1,0 +1,100 @@
+"""Gait maps: a sweep table drawn over two settings (speed at the switch as colour).
+
+A thin layer over the table of :func:`bike_pin.studies.sweep`: it computes
+nothing but the picture.  The region of points that end upright and
+stabilized (column ``stabilized``) is outlined.
+"""
+from __future__ import annotations
+
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .sweep import SweepError
+
+LABELS = {
+    "amplitude": "steer amplitude $\\delta_a$ [rad]",
+    "frequency": "gait frequency $1/T$ [Hz]",
+    "roll_rate": "initial roll rate $\\dot\\phi_r(0)$ [rad/s]",
+    "switch_time": "switch time [s]",
+    "steer_kp": "steer-loop $K_p$ [1/s$^2$]",
+    "steer_kd": "steer-loop $K_d$ [1/s]",
+    "initial_steer": "initial steer $\\delta(0)$ [rad]",
+    "max_steer_torque": "steer-torque limit [N m]",
+    "max_lean_torque": "lean-torque limit [N m]",
+}
+
+
+def swept_settings(table, exclude: Sequence[str] = ()) -> list:
+    """Settings that take more than one value in ``table``, in column order."""
+    from .sweep import RESULT_COLUMNS
+
+    skip = {"key", "scenario", "params", "params_name", *RESULT_COLUMNS, *exclude}
+    return [c for c in table.columns if c not in skip and table[c].nunique(dropna=False) > 1]
+
+
+def plot_gait_map(table, path, x: Optional[str] = None, y: Optional[str] = None, title: Optional[str] = None,
+                  color: str = "speed_at_switch", vmax: Optional[float] = None) -> dict:
+    """Draw ``table`` over settings ``x`` and ``y`` (default: the first two swept) into ``path`` (PNG).
+
+    Grid points are drawn as cells, scattered (Latin-hypercube) points as
+    dots.  Points that did not reach the switch are grey; the stabilized
+    region (runs that finished upright at constant speed) is outlined in
+    black (a contour on a grid, ringed dots otherwise).
+
+    Returns
+    -------
+    dict
+        ``x, y, points, stabilized`` (counts), ``path``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if len(table) == 0:
+        raise SweepError("the sweep table is empty: nothing to plot")
+    swept = swept_settings(table)
+    x = x or (swept[0] if swept else None)
+    y = y or (swept[1] if len(swept) > 1 else None)
+    if x is None or y is None:
+        raise SweepError(f"a gait map needs two swept settings; this sweep varies {swept or 'none'}")
+    for c in (x, y):
+        if c not in table.columns:
+            raise SweepError(f"no setting {c!r} in the table; swept: {', '.join(swept)}")
+    if table["params"].nunique() > 1:
+        raise SweepError("a gait map shows one parameter set; select it first (table[table.params == ...])")
+    xs = np.asarray(table[x], dtype=float)
+    ys = np.asarray(table[y], dtype=float)
+    c = np.asarray(table[color], dtype=float)
+    ok = np.asarray(table["stabilized"], dtype=bool)
+    ux, uy = np.unique(xs), np.unique(ys)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    cmap = plt.get_cmap("viridis").copy()
+    cmap.set_bad("0.8")
+    vmax = vmax if vmax is not None else (np.nanmax(c) if np.isfinite(c).any() else 1.0)
+    is_grid = len(ux) * len(uy) == len(table) and len(ux) > 1 and len(uy) > 1
+    if is_grid:
+        ix = np.searchsorted(ux, xs)
+        iy = np.searchsorted(uy, ys)
+        C = np.full((len(uy), len(ux)), np.nan)
+        S = np.zeros((len(uy), len(ux)))
+        C[iy, ix] = c
+        S[iy, ix] = ok
+        im = ax.pcolormesh(ux, uy, np.ma.masked_invalid(C), cmap=cmap, vmin=0.0, vmax=vmax, shading="nearest")
+        if S.any() and not S.all():
+            ax.contour(ux, uy, S, levels=[0.5], colors="k", linewidths=1.5)
+    else:
+        im = ax.scatter(xs, ys, c=np.ma.masked_invalid(c), cmap=cmap, vmin=0.0, vmax=vmax, s=28,
+                        plotnonfinite=True)
+        ax.scatter(xs[ok], ys[ok], facecolors="none", edgecolors="k", s=60, linewidths=1.0)
+    fig.colorbar(im, ax=ax, label="speed at the switch [m/s]" if color == "speed_at_switch" else color)
+    ax.set_xlabel(LABELS.get(x, x))
+    ax.set_ylabel(LABELS.get(y, y))
+    params = str(table["params_name"].iloc[0])
+    ax.set_title(title or f"{table['scenario'].iloc[0]}, {params}: outlined = ends upright and stabilized",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return {"x": x, "y": y, "points": int(len(table)), "stabilized": int(ok.sum()), "path": str(path)}

@@ -1,0 +1,658 @@
+"""Sweeps of a scenario over its options and parameter sets, on Dask distributed.
+
+A sweep is the product of parameter sets and settings (a grid, or seeded
+Latin-hypercube samples); each point is one scenario run.  Points run on a
+Dask cluster: by default a :class:`distributed.LocalCluster` with one
+single-threaded worker process per core, or an existing cluster given by
+its scheduler address.  Each worker builds the model of a parameter set
+once (:class:`ModelCache`, a worker plugin) and reuses it for every point
+of that set.
+
+Nothing finished is lost: as points complete (``as_completed``) the client
+writes each row as its own small Parquet file, atomically, into the dataset
+directory ``DIR/points``; a completed sweep compacts them into one file.
+Every row is keyed by a stable hash of (scenario, full parameter set, every
+setting with defaults filled in), so rerunning the same sweep computes only
+the missing points.  A run that ends early (fell, controller event) or whose
+scenario rejects its settings is a row with its status; a point whose worker
+died or that was interrupted is not stored, and the next run computes it.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import logging
+import math
+import os
+import sys
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+from distributed import WorkerPlugin
+
+from ..model import ModelError
+
+#: Name of the worker plugin that holds each worker's models.
+PLUGIN_NAME = "bike_pin-model-cache"
+#: Sub-directory of the output directory holding the Parquet dataset.
+DATASET_DIR = "points"
+#: Upright at the end: |phi_r| and |rho| below this over the last END_WINDOW s [rad].
+UPRIGHT_TOL = 0.01
+#: Window at the end of a run for the upright / steady checks [s].
+END_WINDOW = 2.0
+#: Steady at the end: spread of the forward speed below this fraction of it.
+STEADY_RTOL = 1e-3
+#: Largest number of points of one sweep (a typo in a STEP should not launch a million runs).
+MAX_POINTS = 1_000_000
+
+
+class SweepError(ModelError):
+    """Bad sweep specification (unknown option, bad grid, range or sample count)."""
+
+
+class PointInterrupted(RuntimeError):
+    """A run was interrupted (Ctrl-C reached the worker): not a result, not stored."""
+
+
+# ---------------------------------------------------------------------------
+# options of a scenario: the one place that reads the scenario option table
+def scenario_options(scenario: str) -> Dict[str, object]:
+    """The options that apply to ``scenario``: name -> option record.
+
+    Each record has ``name``, ``default``, ``help``, ``kind`` (``"float"``,
+    ``"bool"``, ``"choice:a,b"``) and, where the scenario table gives them,
+    ``scenarios`` (the scenarios it applies to) and a valid range.  This is
+    the only function of the studies that reads :data:`bike_pin.scenarios.OPTIONS`.
+    """
+    from .. import scenarios
+
+    if scenario not in scenarios.SCENARIOS:
+        raise SweepError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
+    out = {}
+    for o in scenarios.OPTIONS:
+        applies = getattr(o, "scenarios", None)
+        if applies and scenario not in applies:
+            continue
+        out[o.name] = o
+    return out
+
+
+def _option_range(opt) -> Optional[Tuple[float, float]]:
+    for attr in ("range", "bounds", "valid_range"):
+        r = getattr(opt, attr, None)
+        if r is not None:
+            return tuple(r)
+    return None
+
+
+def _parse_value(opt, text: str):
+    kind = getattr(opt, "kind", "float")
+    t = text.strip()
+    if kind == "bool":
+        low = t.lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise SweepError(f"option {opt.name!r} is on/off: give true or false, got {text!r}")
+    if kind.startswith("choice:"):
+        choices = kind.split(":", 1)[1].split(",")
+        if t not in choices:
+            raise SweepError(f"option {opt.name!r} must be one of {', '.join(choices)}, got {text!r}")
+        return t
+    try:
+        v = float(t)
+    except ValueError:
+        raise SweepError(f"option {opt.name!r} needs a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise SweepError(f"option {opt.name!r} must be finite, got {text!r}")
+    return _clean(v)
+
+
+def _clean(v: float) -> float:
+    """A grid value without the round-off of ``A + i STEP`` (0.30000000000000004 -> 0.3)."""
+    return float(f"{v:.12g}")
+
+
+def _check_value(opt, v):
+    r = _option_range(opt)
+    if r is not None and isinstance(v, float) and not (r[0] <= v <= r[1]):
+        raise SweepError(f"option {opt.name!r} must be within [{r[0]}, {r[1]}], got {v}")
+    return v
+
+
+def _split_assignment(text: str, what: str) -> Tuple[str, str]:
+    if "=" not in text:
+        raise SweepError(f"{what} must be NAME=..., got {text!r}")
+    name, spec = text.split("=", 1)
+    return name.strip().replace("-", "_"), spec.strip()
+
+
+def _lookup(options: Mapping, name: str, scenario: str):
+    try:
+        return options[name]
+    except KeyError:
+        raise SweepError(f"scenario {scenario!r} has no option {name!r}; valid: {', '.join(options)}") from None
+
+
+def parse_grid(scenario: str, specs: Sequence[str]) -> Dict[str, list]:
+    """``["NAME=A:B:STEP" | "NAME=V1,V2,..." | "NAME=V", ...]`` -> name -> values (inclusive grid)."""
+    options = scenario_options(scenario)
+    grid: Dict[str, list] = {}
+    for text in specs:
+        name, spec = _split_assignment(text, "--grid")
+        opt = _lookup(options, name, scenario)
+        if name in grid:
+            raise SweepError(f"--grid {name} given twice")
+        if ":" in spec:
+            if getattr(opt, "kind", "float") != "float":
+                raise SweepError(f"--grid {name}: A:B:STEP needs a numeric option; give V1,V2,...")
+            parts = spec.split(":")
+            if len(parts) != 3:
+                raise SweepError(f"--grid must be NAME=A:B:STEP, got {text!r}")
+            a, b, step = (_parse_value(opt, p) for p in parts)
+            if step <= 0 or b < a:
+                raise SweepError(f"--grid {name} needs A <= B and STEP > 0, got {spec!r}")
+            n = int(math.floor((b - a) / step + 1e-9)) + 1
+            if n > MAX_POINTS:
+                raise SweepError(f"--grid {name} has {n} values; at most {MAX_POINTS}")
+            values = [_clean(a + i * step) for i in range(n)]
+        else:
+            values = [_parse_value(opt, p) for p in spec.split(",") if p.strip()]
+            if not values:
+                raise SweepError(f"--grid {name} has no values")
+        grid[name] = [_check_value(opt, v) for v in values]
+    return grid
+
+
+def parse_ranges(scenario: str, specs: Sequence[str]) -> Dict[str, Tuple[float, float]]:
+    """``["NAME=A:B", ...]`` -> name -> (A, B) for Latin-hypercube sampling."""
+    options = scenario_options(scenario)
+    out: Dict[str, Tuple[float, float]] = {}
+    for text in specs:
+        name, spec = _split_assignment(text, "--range")
+        opt = _lookup(options, name, scenario)
+        if getattr(opt, "kind", "float") != "float":
+            raise SweepError(f"--range {name}: only numeric options can be sampled")
+        parts = spec.split(":")
+        if len(parts) != 2:
+            raise SweepError(f"--range must be NAME=A:B, got {text!r}")
+        a, b = (_check_value(opt, _parse_value(opt, p)) for p in parts)
+        if not b > a:
+            raise SweepError(f"--range {name} needs A < B, got {spec!r}")
+        if name in out:
+            raise SweepError(f"--range {name} given twice")
+        out[name] = (a, b)
+    return out
+
+
+def latin_hypercube(ranges: Mapping[str, Tuple[float, float]], samples: int, seed: int) -> List[dict]:
+    """``samples`` seeded Latin-hypercube points (``scipy.stats.qmc``) in the box ``ranges``."""
+    from scipy.stats import qmc
+
+    if not ranges:
+        raise SweepError("--samples needs at least one --range NAME=A:B")
+    if not (isinstance(samples, (int, np.integer)) and 0 < samples <= MAX_POINTS):
+        raise SweepError(f"--samples must be an integer in 1..{MAX_POINTS}, got {samples!r}")
+    names = list(ranges)
+    lo = np.array([ranges[n][0] for n in names])
+    hi = np.array([ranges[n][1] for n in names])
+    u = qmc.LatinHypercube(d=len(names), seed=np.random.default_rng(seed)).random(int(samples))
+    x = qmc.scale(u, lo, hi)
+    return [{n: float(v) for n, v in zip(names, row)} for row in x]
+
+
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ParamSet:
+    """A parameter set of a sweep: the spec the user gave, its name and full contents."""
+
+    spec: str
+    name: str
+    data: dict  # BicycleParams.to_dict(), JSON-ready
+    key: str    # hash of data
+
+
+def resolve_param_sets(params: Iterable) -> List[ParamSet]:
+    """Resolve each parameter spec (preset, file, ...) once, in the client."""
+    from ..params import BicycleParams, resolve_params
+    from ..simulate import _jsonable
+
+    out = []
+    seen = set()
+    for p in params:
+        bp = p if isinstance(p, BicycleParams) else resolve_params(p)
+        data = _jsonable(bp.to_dict())
+        key = _hash(data)
+        spec = bp.name if isinstance(p, BicycleParams) else str(p)
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(ParamSet(spec, bp.name, data, key))
+    if not out:
+        raise SweepError("a sweep needs at least one parameter set")
+    return out
+
+
+def _hash(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:20]
+
+
+def point_key(scenario: str, pset: ParamSet, settings: Mapping) -> str:
+    """Stable hash of (scenario, parameter set contents, every setting with defaults filled in)."""
+    return _hash({"scenario": scenario, "params": pset.key, "settings": dict(settings)})
+
+
+@dataclass(frozen=True)
+class Point:
+    key: str
+    scenario: str
+    pset: ParamSet
+    explicit: dict   # the settings passed to the scenario
+    settings: dict   # every option of the scenario, defaults filled in
+
+
+def make_points(scenario: str, psets: Sequence[ParamSet], variations: Sequence[dict],
+                fixed: Optional[Mapping] = None) -> List[Point]:
+    """The product of parameter sets and setting variations, with the ``fixed`` settings."""
+    options = scenario_options(scenario)
+    fixed = {k: v for k, v in (fixed or {}).items() if v is not None}
+    for k in fixed:
+        _lookup(options, k, scenario)
+    pts, seen = [], set()
+    for ps in psets:
+        for var in variations:
+            explicit = {**fixed, **var}
+            full = {n: explicit.get(n, o.default) for n, o in options.items()}
+            key = point_key(scenario, ps, full)
+            if key in seen:
+                continue
+            seen.add(key)
+            pts.append(Point(key, scenario, ps, explicit, full))
+    if len(pts) > MAX_POINTS:
+        raise SweepError(f"the sweep has {len(pts)} points; at most {MAX_POINTS}")
+    return pts
+
+
+def grid_variations(grid: Mapping[str, list]) -> List[dict]:
+    names = list(grid)
+    return [dict(zip(names, vals)) for vals in itertools.product(*(grid[n] for n in names))]
+
+
+# ---------------------------------------------------------------------------
+# the work of one point (runs on a worker)
+class ModelCache(WorkerPlugin):
+    """Worker plugin: the models of a worker, one per parameter set, built on first use.
+
+    Registered with :meth:`distributed.Client.register_plugin`; workers that
+    join later or are restarted after a crash get their own.  A model is
+    immutable, so every point of a parameter set on this worker shares it
+    (and with it any one-time build of its backend).
+    """
+
+    name = PLUGIN_NAME
+
+    def __init__(self):
+        self.models: Dict[str, object] = {}
+        self.builds = 0
+
+    def setup(self, worker=None):  # distributed.WorkerPlugin protocol
+        self.models = {}
+        self.builds = 0
+
+    def teardown(self, worker=None):
+        self.models = {}
+
+    def model(self, pset: ParamSet):
+        m = self.models.get(pset.key)
+        if m is None:
+            from ..model import build_model
+            from ..params import params_from_dict
+
+            m = build_model(params_from_dict(pset.data, name=pset.name))
+            self.models[pset.key] = m
+            self.builds += 1
+        return m
+
+
+def _worker_cache() -> ModelCache:
+    from distributed import get_worker
+
+    return get_worker().plugins[PLUGIN_NAME]
+
+
+def run_point(point: Point, cache: Optional[ModelCache] = None) -> dict:
+    """Run one point; its table row.
+
+    A scenario that rejects the settings (a ``ValueError``) gives a row with
+    status ``"error"``; an interrupted run raises :class:`PointInterrupted`.
+    """
+    import warnings
+
+    from .. import scenarios
+    from ..params import InertiaWarning
+
+    warnings.simplefilter("ignore", InertiaWarning)
+    cache = cache if cache is not None else _worker_cache()
+    wall0 = time.perf_counter()
+    try:
+        model = cache.model(point.pset)
+        res, summary = scenarios.run(point.scenario, model, **point.explicit)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        return _row(point, {"status": "error", "message": f"{type(exc).__name__}: {exc}",
+                            "wall_s": time.perf_counter() - wall0})
+    if res.status == "interrupted":
+        raise PointInterrupted(f"point {point.key} interrupted at t = {res.t[-1]:.3g} s")
+    return _row(point, _outcome(model, res, summary, point, time.perf_counter() - wall0))
+
+
+def _outcome(model, res, s, point, wall) -> dict:
+    t = res.t
+    V = -model.params.rear_wheel.radius * res.speed("psi_r")
+    last = t >= t[-1] - END_WINDOW
+    has_rho = "rho" in res.q_names
+    upright = bool(np.max(np.abs(res.coord("phi_r")[last])) < UPRIGHT_TOL
+                   and (not has_rho or np.max(np.abs(res.coord("rho")[last])) < UPRIGHT_TOL))
+    steady = bool(np.ptp(V[last]) < STEADY_RTOL * abs(V[-1])) if last.any() else False
+    sw = s.get("speed_at_switch")
+    tau = res.tau
+    i_d = res.tau_names.index("delta")
+    i_r = res.tau_names.index("rho") if "rho" in res.tau_names else None
+    switch = point.settings.get("switch_time")
+    gait = t <= float(switch) if switch is not None and "speed_at_switch" in s else np.ones(t.shape, bool)
+
+    def rms(col):
+        return float(np.sqrt(np.mean(col[gait] ** 2))) if gait.any() else math.nan
+
+    sat = s.get("saturation", {})
+    out = {
+        "status": res.status, "message": res.message,
+        "t_event": math.nan if res.t_event is None else float(res.t_event), "t_end": float(t[-1]),
+        "speed_at_switch": math.nan if sw is None else float(sw),
+        "final_speed": float(V[-1]),
+        "max_abs_phi_r": float(np.max(np.abs(res.coord("phi_r")))),
+        "max_abs_rho": float(np.max(np.abs(res.coord("rho")))) if has_rho else math.nan,
+        "max_abs_delta": float(np.max(np.abs(res.coord("delta")))),
+        "peak_tau_delta": float(np.max(np.abs(tau[:, i_d]))),
+        "peak_tau_rho": float(np.max(np.abs(tau[:, i_r]))) if i_r is not None else math.nan,
+        "rms_tau_delta_gait": rms(tau[:, i_d]),
+        "rms_tau_rho_gait": rms(tau[:, i_r]) if i_r is not None else math.nan,
+        "work_inputs": float(s["work_inputs"]),
+        "energy_balance_error": float(s["max_energy_balance_error"]),
+        "steer_saturation_fraction": float(sat.get("steer", {}).get("fraction", math.nan)),
+        "lean_saturation_fraction": float(sat.get("lean", {}).get("fraction", math.nan)),
+        "upright_at_end": upright, "steady_at_end": steady,
+        "stabilized": bool(res.status == "finished" and upright and steady
+                           and ("speed_at_switch" not in s or sw is not None)),
+        "rhs_evaluations": int(res.rhs_evaluations),
+        "wall_s": float(wall),
+    }
+    return out
+
+
+#: Result columns with their types (every row has every column; a value a run does not have is NaN / "").
+RESULT_COLUMNS = {
+    "status": str, "message": str, "t_event": float, "t_end": float, "speed_at_switch": float,
+    "final_speed": float, "max_abs_phi_r": float, "max_abs_rho": float, "max_abs_delta": float,
+    "peak_tau_delta": float, "peak_tau_rho": float, "rms_tau_delta_gait": float, "rms_tau_rho_gait": float,
+    "work_inputs": float, "energy_balance_error": float, "steer_saturation_fraction": float,
+    "lean_saturation_fraction": float, "upright_at_end": bool, "steady_at_end": bool, "stabilized": bool,
+    "rhs_evaluations": int, "wall_s": float, "worker": str,
+}
+
+
+def _row(point: Point, outcome: dict) -> dict:
+    row = {"key": point.key, "scenario": point.scenario, "params": point.pset.spec,
+           "params_name": point.pset.name}
+    for name, v in point.settings.items():
+        row[name] = math.nan if v is None else v
+    defaults = {str: "", float: math.nan, bool: False, int: -1}
+    for c, typ in RESULT_COLUMNS.items():
+        row[c] = outcome.get(c, defaults[typ])
+    row["worker"] = f"{os.uname().nodename}:{os.getpid()}"
+    return row
+
+
+# ---------------------------------------------------------------------------
+# the store: a Parquet dataset of one file per finished point, compacted at the end
+class SweepStore:
+    """The results of a sweep directory: ``DIR/points/*.parquet`` (a Parquet dataset)."""
+
+    def __init__(self, out):
+        self.root = Path(out)
+        self.dir = self.root / DATASET_DIR
+        self.dir.mkdir(parents=True, exist_ok=True)
+
+    def files(self) -> List[Path]:
+        return sorted(p for p in self.dir.glob("*.parquet") if not p.name.startswith((".", "_")))
+
+    def load(self):
+        """All stored rows (pandas DataFrame), one per key (the newest file wins)."""
+        import pandas as pd
+        import pyarrow.parquet as pq
+
+        frames = []
+        for f in sorted(self.files(), key=lambda p: p.stat().st_mtime_ns):
+            try:
+                frames.append(pq.read_table(f).to_pandas())
+            except FileNotFoundError:  # compacted away by a concurrent sweep
+                continue
+        if not frames:
+            return pd.DataFrame(columns=["key"])
+        df = pd.concat(frames, ignore_index=True)
+        return df.drop_duplicates("key", keep="last").reset_index(drop=True)
+
+    def _write(self, df, name: str) -> Path:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = self.dir / name
+        tmp = self.dir / f".tmp-{uuid.uuid4().hex}-{name}"
+        try:
+            pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp)
+            with open(tmp, "rb") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return path
+
+    def add(self, row: dict) -> Path:
+        """Persist one finished point (atomically: a crash leaves the file whole or absent)."""
+        import pandas as pd
+
+        return self._write(pd.DataFrame([row]), f"pt-{row['key']}.parquet")
+
+    def compact(self) -> Optional[Path]:
+        """Merge every file into one, then remove the merged ones."""
+        files = self.files()
+        if len(files) <= 1:
+            return files[0] if files else None
+        df = self.load()
+        path = self._write(df, f"part-{uuid.uuid4().hex[:12]}.parquet")
+        for f in files:
+            if f != path:
+                try:
+                    f.unlink()
+                except FileNotFoundError:
+                    pass
+        return path
+
+
+def load_table(out):
+    """The table stored in a sweep directory (pandas DataFrame)."""
+    return SweepStore(out).load()
+
+
+# ---------------------------------------------------------------------------
+def _start_client(workers: Optional[int], scheduler: Optional[str]):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    n = int(workers) if workers else (os.cpu_count() or 1)
+    if n < 1:
+        raise SweepError(f"--workers must be >= 1, got {workers}")
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+#: Parameter set of a scenario when none is given (the scenarios' own defaults).
+DEFAULT_PARAMS = {"free": "meijaard2007"}
+
+
+def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Mapping[str, Sequence]] = None,
+          samples: Optional[int] = None, seed: Optional[int] = None,
+          ranges: Optional[Mapping[str, Tuple[float, float]]] = None, fixed: Optional[Mapping] = None,
+          out=None, workers: Optional[int] = None, scheduler: Optional[str] = None, client=None,
+          progress: bool = False, on_result: Optional[Callable[[dict], None]] = None):
+    """Run ``scenario`` over parameter sets and settings; the table of every point.
+
+    Parameters
+    ----------
+    scenario : str
+        A key of :data:`bike_pin.scenarios.SCENARIOS`.
+    params : sequence of str or BicycleParams, optional
+        Parameter sets (presets, TOML files, ...); the sweep is their product
+        with the settings.  Default: the scenario's own (``seed``; ``meijaard2007`` for ``free``).
+    grid : mapping name -> values, optional
+        The full grid of these settings (values parsed, e.g. by :func:`parse_grid`).
+    samples, seed, ranges : optional
+        Instead of ``grid``: ``samples`` Latin-hypercube points in the box
+        ``ranges`` (name -> (low, high)), seeded by ``seed``.
+    fixed : mapping, optional
+        Settings that hold for every point.
+    out : path
+        Sweep directory; results go to the Parquet dataset ``out/points``.
+    workers : int, optional
+        Worker processes of the local cluster (default: one per core); 0
+        runs the points in this process, without Dask.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:port``) instead of a local cluster.
+    client : distributed.Client, optional
+        An existing client (the caller keeps it open).
+    progress : bool
+        Show a progress bar (tqdm) on stderr.
+    on_result : callable ``(row) -> None``, optional
+        Called in the client after each point is stored.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point in sweep order (``key``, ``scenario``, ``params``,
+        ``params_name``, every option, then :data:`RESULT_COLUMNS`);
+        ``df.attrs["summary"]`` holds ``points, computed, resumed, failed, lost, wall_s, out``.
+        Points lost to a dead worker are rows with status ``"lost"`` (not stored: a rerun computes them).
+
+    Raises
+    ------
+    SweepError
+        Bad specification.
+    KeyboardInterrupt
+        On Ctrl-C, after the finished points are stored and the cluster is shut down.
+    """
+    import pandas as pd
+
+    wall0 = time.perf_counter()
+    if out is None:
+        raise SweepError("a sweep needs an output directory (out=...)")
+    if grid and (samples is not None or ranges):
+        raise SweepError("give either a grid or samples with ranges, not both")
+    if samples is not None or ranges:
+        if seed is None:
+            raise SweepError("Latin-hypercube samples need a seed (--seed S) to be reproducible and resumable")
+        variations = latin_hypercube(ranges or {}, samples if samples is not None else 0, seed)
+    else:
+        variations = grid_variations(grid or {})
+    if scheduler and (workers is not None or client is not None):
+        raise SweepError("give either --scheduler or --workers, not both")
+    if params is None:
+        params = [DEFAULT_PARAMS.get(scenario, "seed")]
+    elif isinstance(params, str):
+        params = [params]
+    psets = resolve_param_sets(params)
+    points = make_points(scenario, psets, variations, fixed)
+    store = SweepStore(out)
+    done = store.load()
+    have = set(done["key"]) if len(done) else set()
+    todo = [p for p in points if p.key not in have]
+    resumed = len(points) - len(todo)
+    rows: Dict[str, dict] = {}
+    lost: Dict[str, str] = {}
+
+    def finished(row):
+        store.add(row)
+        rows[row["key"]] = row
+        if on_result is not None:
+            on_result(row)
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(points), initial=resumed, desc=f"sweep {scenario}", unit="pt", file=sys.stderr,
+                   dynamic_ncols=True)
+    own = None
+    try:
+        if todo and workers == 0 and scheduler is None and client is None:
+            cache = ModelCache()
+            for p in todo:
+                try:
+                    finished(run_point(p, cache))
+                except PointInterrupted:
+                    raise KeyboardInterrupt from None
+                if bar is not None:
+                    bar.update()
+        elif todo:
+            from distributed import as_completed
+
+            if client is None:
+                client, cluster = _start_client(workers, scheduler)
+                own = (client, cluster)
+            client.register_plugin(ModelCache(), name=PLUGIN_NAME)
+            futs = {client.submit(run_point, p, key=f"bike_pin-point-{p.key}", pure=False): p for p in todo}
+            for fut in as_completed(futs):
+                p = futs[fut]
+                try:
+                    finished(fut.result())
+                except KeyboardInterrupt:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - a dead worker or an interrupted run: not stored
+                    lost[p.key] = f"{type(exc).__name__}: {exc}"
+                if bar is not None:
+                    bar.update()
+                fut.release()
+        if todo and not lost:
+            store.compact()
+    finally:
+        if bar is not None:
+            bar.close()
+        if own is not None:
+            c, cluster = own
+            try:
+                c.close()
+            finally:
+                if cluster is not None:
+                    cluster.close()
+    table = store.load()
+    by_key = {k: i for i, k in enumerate(table["key"])} if len(table) else {}
+    recs = []
+    for p in points:
+        if p.key in by_key:
+            recs.append(table.iloc[by_key[p.key]].to_dict())
+        else:
+            r = _row(p, {"status": "lost", "message": lost.get(p.key, "not computed")})
+            r["worker"] = ""
+            recs.append(r)
+    df = pd.DataFrame(recs)
+    failed = int(np.count_nonzero(df["status"] != "finished")) if len(df) else 0
+    df.attrs["summary"] = {"points": len(points), "computed": len(rows), "resumed": resumed, "failed": failed,
+                           "lost": len(lost), "wall_s": time.perf_counter() - wall0, "out": str(out)}
+    return df
