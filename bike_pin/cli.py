@@ -239,8 +239,8 @@ def cmd_sweep(args) -> int:
     fixed = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
     grid = parse_grid(args.scenario, args.grid) if args.grid else None
     ranges = parse_ranges(args.scenario, args.range) if args.range else None
-    swept = set(grid or {}) | set(ranges or {})
-    both = sorted(swept & set(fixed))
+    swept = [*(grid or {}), *(ranges or {})]
+    both = sorted(set(swept) & set(fixed))
     if both:
         raise SweepError(f"{', '.join(both)} both swept and fixed")
     show = not args.quiet and sys.stderr.isatty()
@@ -263,7 +263,8 @@ def cmd_sweep(args) -> int:
             if table["params"].nunique() > 1:
                 p = Path(args.plot)
                 path = str(p.with_name(f"{p.stem}-{Path(str(name)).stem}{p.suffix}"))
-            plot_gait_map(sub, path)
+            axes = [n for n in [*(grid or {}), *(ranges or {})] if len(set(sub[n])) > 1][:2]
+            plot_gait_map(sub, path, *axes)
             summary.setdefault("plots", []).append(path)
     if args.json:
         summary["table"] = table.to_dict(orient="records")

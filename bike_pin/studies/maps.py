@@ -26,11 +26,16 @@ LABELS = {
 
 
 def swept_settings(table, exclude: Sequence[str] = ()) -> list:
-    """Settings that take more than one value in ``table``, in column order."""
+    """Settings that take more than one value in ``table``, in the order they were swept."""
     from .sweep import RESULT_COLUMNS
 
     skip = {"key", "scenario", "params", "params_name", *RESULT_COLUMNS, *exclude}
-    return [c for c in table.columns if c not in skip and table[c].nunique(dropna=False) > 1]
+    order = list(table.attrs.get("swept", ())) + list(table.columns)  # the sweep's own order first
+    out = []
+    for c in order:
+        if c in table.columns and c not in skip and c not in out and table[c].nunique(dropna=False) > 1:
+            out.append(c)
+    return out
 
 
 def plot_gait_map(table, path, x: Optional[str] = None, y: Optional[str] = None, title: Optional[str] = None,
@@ -70,8 +75,7 @@ def plot_gait_map(table, path, x: Optional[str] = None, y: Optional[str] = None,
     ok = np.asarray(table["stabilized"], dtype=bool)
     ux, uy = np.unique(xs), np.unique(ys)
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.8")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
     vmax = vmax if vmax is not None else (np.nanmax(c) if np.isfinite(c).any() else 1.0)
     is_grid = len(ux) * len(uy) == len(table) and len(ux) > 1 and len(uy) > 1
     if is_grid:

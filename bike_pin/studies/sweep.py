@@ -653,6 +653,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
             recs.append(r)
     df = pd.DataFrame(recs)
     failed = int(np.count_nonzero(df["status"] != "finished")) if len(df) else 0
+    df.attrs["swept"] = list(grid or ranges or {})
     df.attrs["summary"] = {"points": len(points), "computed": len(rows), "resumed": resumed, "failed": failed,
                            "lost": len(lost), "wall_s": time.perf_counter() - wall0, "out": str(out)}
     return df

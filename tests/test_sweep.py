@@ -1,0 +1,213 @@
+"""Sweeps on a real Dask LocalCluster: resumable Parquet table, killed workers, Ctrl-C, acceptance command."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bike_pin as bp
+from bike_pin.scenarios import run
+from bike_pin.studies import SweepError, latin_hypercube, load_table, parse_grid, parse_ranges, scenario_options
+from bike_pin.studies.sweep import PLUGIN_NAME, make_points, resolve_param_sets
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Short runs: a 2 s gait, then 1 s of io-phi-rho (the tests check the engine, not the gait).
+SHORT = {"duration": 3.0, "switch_time": 2.0}
+ROW_RESULTS = ("status", "speed_at_switch", "final_speed", "max_abs_phi_r", "max_abs_rho", "max_abs_delta",
+               "work_inputs", "energy_balance_error")
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def _cli(*argv, **kw):
+    return subprocess.run([sys.executable, "-m", "bike_pin", *argv], capture_output=True, text=True,
+                          env=_env(), cwd=ROOT, **kw)
+
+
+@pytest.fixture()
+def cluster():
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c, \
+            Client(c) as client:
+        yield client
+
+
+def test_grid_and_range_parsing():
+    g = parse_grid("propulsion", ["amplitude=0.3:0.5:0.1", "feedforward=false,true", "steer-kp=100"])
+    assert g == {"amplitude": [0.3, 0.4, 0.5], "feedforward": [False, True], "steer_kp": [100.0]}
+    assert parse_ranges("propulsion", ["roll_rate=-0.2:0.2"]) == {"roll_rate": (-0.2, 0.2)}
+    with pytest.raises(SweepError, match="has no option 'amplitud'; valid: .*amplitude"):
+        parse_grid("propulsion", ["amplitud=0.3:0.5:0.1"])
+    with pytest.raises(SweepError, match="A <= B and STEP > 0"):
+        parse_grid("propulsion", ["amplitude=0.5:0.3:0.1"])
+    with pytest.raises(SweepError, match="NAME=A:B:STEP"):
+        parse_grid("propulsion", ["amplitude=0.3:0.5"])
+    with pytest.raises(SweepError, match="true or false"):
+        parse_grid("propulsion", ["feedforward=maybe"])
+    with pytest.raises(SweepError, match="A < B"):
+        parse_ranges("propulsion", ["amplitude=0.5:0.5"])
+    with pytest.raises(SweepError, match="unknown scenario 'walk'; valid: free, propulsion"):
+        scenario_options("walk")
+    assert {"max_steer_torque", "max_lean_torque", "amplitude"} <= set(scenario_options("propulsion"))
+
+
+def test_latin_hypercube_is_seeded_and_stratified():
+    box = {"amplitude": (0.2, 0.6), "frequency": (0.5, 2.0)}
+    a = latin_hypercube(box, 16, seed=3)
+    assert a == latin_hypercube(box, 16, seed=3)
+    assert a != latin_hypercube(box, 16, seed=4)
+    for name, (lo, hi) in box.items():
+        x = np.array([p[name] for p in a])
+        # one sample in each of the 16 equal strata of every dimension
+        assert sorted(np.floor((x - lo) / (hi - lo) * 16).astype(int)) == list(range(16))
+
+
+def test_point_keys_are_stable_and_cover_params_and_defaults():
+    ps = resolve_param_sets(["seed"])
+    p1 = make_points("propulsion", ps, [{"amplitude": 0.4}])
+    p2 = make_points("propulsion", ps, [{}])  # amplitude 0.4 is the default: the same run
+    assert p1[0].key == p2[0].key == make_points("propulsion", resolve_param_sets(["seed"]), [{"amplitude": 0.4}])[0].key
+    assert make_points("propulsion", ps, [{"amplitude": 0.41}])[0].key != p1[0].key
+    assert make_points("propulsion", resolve_param_sets(["meijaard2007"]), [{}])[0].key != p1[0].key
+    assert make_points("circle", ps, [{}])[0].key != p1[0].key
+
+
+def test_local_cluster_sweep_resume_and_rows_equal_single_runs(cluster, tmp_path):
+    grid = parse_grid("propulsion", ["amplitude=0.3:0.4:0.1", "frequency=1:1.5:0.5"])
+    # two parameter sets: the meijaard2007 bicycle has no rider, so its points are error rows
+    table = bp.sweep("propulsion", ["seed", "meijaard2007"], grid=grid, fixed=SHORT, out=tmp_path, client=cluster)
+    s = table.attrs["summary"]
+    assert (s["points"], s["computed"], s["resumed"], s["failed"], s["lost"]) == (8, 8, 0, 4, 0)
+    bad = table[table["params"] == "meijaard2007"]
+    assert set(bad["status"]) == {"error"} and bad["message"].str.contains("leaning rider").all()
+    good = table[table["params"] == "seed"]
+    assert set(good["status"]) == {"finished"}
+    assert len({w for w in good["worker"]}) == 2  # both worker processes ran points
+    # each worker built each parameter set's model once, however many points it ran
+    builds = cluster.run(lambda dask_worker: dask_worker.plugins[PLUGIN_NAME].builds)
+    pids = cluster.run(os.getpid)
+    ran = table.assign(pid=table["worker"].str.rsplit(":", n=1).str[1].astype(int))
+    for addr, n in builds.items():
+        mine = ran[ran["pid"] == pids[addr]]
+        assert n == mine["params"].nunique()  # one build per parameter set, not per point
+    assert sum(builds.values()) < len(table)
+    # a row is the single run of its settings
+    row = good[(good["amplitude"] == 0.3) & (good["frequency"] == 1.5)].iloc[0]
+    _, single = run("propulsion", "seed", amplitude=0.3, frequency=1.5, **SHORT)
+    assert row["speed_at_switch"] == single["speed_at_switch"]
+    assert row["final_speed"] == single["final_speed"]
+    assert row["max_abs_phi_r"] == single["max_abs"]["phi_r"]
+    # the table is stored, compacted, and a rerun computes nothing
+    assert len(list((tmp_path / "points").glob("*.parquet"))) == 1
+    again = bp.sweep("propulsion", ["seed", "meijaard2007"], grid=grid, fixed=SHORT, out=tmp_path, client=cluster)
+    s2 = again.attrs["summary"]
+    assert (s2["computed"], s2["resumed"]) == (0, 8)
+    assert list(again["key"]) == list(table["key"])
+    np.testing.assert_array_equal(again["final_speed"].to_numpy(), table["final_speed"].to_numpy())
+    # extending the grid computes only the new points
+    more = parse_grid("propulsion", ["amplitude=0.3:0.5:0.1", "frequency=1:1.5:0.5"])
+    s3 = bp.sweep("propulsion", ["seed"], grid=more, fixed=SHORT, out=tmp_path, client=cluster).attrs["summary"]
+    assert (s3["points"], s3["computed"], s3["resumed"]) == (6, 2, 4)
+
+
+def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
+    grid = parse_grid("propulsion", ["amplitude=0.3:0.45:0.05", "frequency=1:1.5:0.5"])
+    seen = []
+
+    def on_result(row):
+        seen.append(row["key"])
+        if len(seen) == 1:
+            # the worker that ran the first point has taken the next one: kill it mid-run
+            os.kill(int(row["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
+
+    table = bp.sweep("propulsion", ["seed"], grid=grid, fixed=SHORT, out=tmp_path, client=cluster,
+                     on_result=on_result)
+    s = table.attrs["summary"]
+    assert s["points"] == 8 and s["lost"] == 0 and s["computed"] == 8
+    assert not set(table["status"]) & {"lost", "error"}  # every point ran to its physical end
+    stored = load_table(tmp_path)
+    assert set(seen) == set(stored["key"]) == set(table["key"])
+    assert len(set(table["worker"])) >= 2
+
+
+def test_sigint_of_the_cli_keeps_finished_points_and_rerun_resumes(tmp_path):
+    argv = ["sweep", "propulsion", "--grid", "amplitude=0.3:0.48:0.02", "--duration", "3", "--switch-time", "2",
+            "--workers", "2", "--out", str(tmp_path), "--quiet"]
+    proc = subprocess.Popen([sys.executable, "-m", "bike_pin", *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=_env(), cwd=ROOT, start_new_session=True)
+    points = tmp_path / "points"
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 300 and proc.poll() is None:
+        if points.exists() and len(list(points.glob("pt-*.parquet"))) >= 2:
+            break
+        time.sleep(0.02)
+    assert proc.poll() is None, proc.communicate()
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole foreground process group
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "rerun the same command to resume" in err
+    kept = load_table(tmp_path)
+    assert 2 <= len(kept) < 10
+    assert "interrupted" not in set(kept["status"])  # interrupted runs are not stored as results
+    r = _cli(*argv, "--json", timeout=600)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["points"] == 10 and d["resumed"] == len(kept) and d["computed"] == 10 - len(kept)
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    r = _cli("sweep", "propulsion", "--grid", "amplitude=1:0:0.1", "--out", str(tmp_path))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "A <= B" in r.stderr
+    r = _cli("sweep", "propulsion", "--out", str(tmp_path))
+    assert r.returncode == 2 and "give --grid" in r.stderr
+    r = _cli("sweep", "propulsion", "--samples", "4", "--range", "amplitude=0.3:0.5", "--out", str(tmp_path))
+    assert r.returncode == 2 and "need a seed" in r.stderr
+
+
+def test_latin_hypercube_sweep_in_process_with_plot(tmp_path):
+    table = bp.sweep("propulsion", samples=4, seed=1, ranges={"amplitude": (0.3, 0.5), "roll_rate": (-0.2, 0.2)},
+                     fixed=SHORT, out=tmp_path, workers=0)
+    assert table.attrs["summary"]["computed"] == 4
+    assert table["amplitude"].between(0.3, 0.5).all() and table["roll_rate"].between(-0.2, 0.2).all()
+    from bike_pin.studies.maps import plot_gait_map
+
+    info = plot_gait_map(table, tmp_path / "map.png")
+    assert (info["x"], info["y"], info["points"]) == ("amplitude", "roll_rate", 4)
+    assert (tmp_path / "map.png").stat().st_size > 10_000
+    with pytest.raises(SweepError, match="two swept settings"):
+        plot_gait_map(table.iloc[:1], tmp_path / "one.png")
+
+
+@pytest.mark.slow
+def test_acceptance_command_default_row_equals_single_run(tmp_path):
+    argv = ["sweep", "propulsion", "--grid", "amplitude=0.3:0.5:0.1", "--grid", "frequency=1:1.5:0.5",
+            "--workers", "2", "--out", str(tmp_path), "--json"]
+    r = _cli(*argv, timeout=1200)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert {"points", "computed", "resumed", "failed", "wall_s", "table"} <= set(d)
+    assert (d["points"], d["computed"], d["resumed"]) == (6, 6, 0)
+    row, = [t for t in d["table"] if t["amplitude"] == 0.4 and t["frequency"] == 1.0]
+    s = _cli("simulate", "propulsion", "--json", timeout=600)
+    assert s.returncode == 0, s.stderr
+    single = json.loads(s.stdout)
+    assert row["status"] == single["status"] == "finished"
+    assert row["speed_at_switch"] == single["speed_at_switch"]
+    assert row["final_speed"] == single["final_speed"]
+    assert row["max_abs_phi_r"] == single["max_abs"]["phi_r"] and row["max_abs_rho"] == single["max_abs"]["rho"]
+    assert row["work_inputs"] == single["work_inputs"]
+    assert row["energy_balance_error"] == single["max_energy_balance_error"]
+    assert row["stabilized"] is True
+    again = json.loads(_cli(*argv, timeout=600).stdout)
+    assert (again["computed"], again["resumed"]) == (0, 6)
+    assert [t["key"] for t in again["table"]] == [t["key"] for t in d["table"]]
