@@ -194,6 +194,7 @@ def main() -> int:
     w = float(np.median(walls))
     out["simulate"]["propulsion/seed 20 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
                                                "realtime_factor": 20.0 / w}
+    out["sweep"] = bench_sweep()
     out["rhs_us_block_medians"] = BLOCKS
     if out["agreement"]:
         out["agreement"]["max_rel_error"] = max(v["max_rel_error"] for v in out["agreement"].values())
@@ -201,6 +202,74 @@ def main() -> int:
     write_readme_table(out)
     print(json.dumps(out["rhs_us"], indent=1))
     print(json.dumps(out["simulate"], indent=1))
+    return 0
+
+
+#: Sweep benchmark: points (a grid of the seed's gait), run length [s], worker counts.
+SWEEP_GRID = {"amplitude": [0.35, 0.4], "frequency": [0.9, 1.0, 1.1, 1.2]}
+SWEEP_DURATION = 20.0
+SWEEP_WORKERS = (1, 2)
+
+
+def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATION) -> dict:
+    """The Dask sweep against the same points run one after another in one process.
+
+    ``overhead_per_point`` is ``(wall * workers - serial) / points`` [s]: the
+    engine's cost per point (cluster start, scheduling, transfer, Parquet
+    writes, compaction) beyond the work itself, where ``serial`` is the sum of
+    the plain scenario runs in this process; ``overhead_fraction`` is its
+    ratio to the work per point.  Each sweep starts its own LocalCluster, as
+    the CLI does (its start-up is part of ``wall_s``, and reported alone).
+    """
+    import itertools
+    import tempfile
+
+    from bike_pin.model import build_model
+    from bike_pin.scenarios import run
+    from bike_pin.studies import sweep
+    from bike_pin.studies.sweep import _start_client
+
+    grid = grid or SWEEP_GRID
+    names = list(grid)
+    points = [dict(zip(names, v)) for v in itertools.product(*grid.values())]
+    model = build_model("seed")
+    t0 = time.perf_counter()
+    for p in points:
+        run("propulsion", model, duration=duration, **p)
+    serial = time.perf_counter() - t0
+    out = {"points": len(points), "duration_s": duration, "serial_s": serial,
+           "work_per_point_s": serial / len(points), "by_workers": {}}
+    for w in workers:
+        t0 = time.perf_counter()
+        client, cluster = _start_client(w, None)
+        start = time.perf_counter() - t0
+        client.close()
+        cluster.close()
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            table = sweep("propulsion", ["seed"], grid=grid, fixed={"duration": duration}, out=d, workers=w)
+            wall = time.perf_counter() - t0
+        assert table.attrs["summary"]["computed"] == len(points)
+        over = (wall * w - serial) / len(points)
+        out["by_workers"][str(w)] = {"workers": w, "wall_s": wall, "points_per_s": len(points) / wall,
+                                     "cluster_start_s": start, "overhead_per_point_s": over,
+                                     "overhead_fraction": over / (serial / len(points)),
+                                     "speedup_vs_serial": serial / wall}
+        print(f"sweep, {w} workers: {wall:.1f} s for {len(points)} points (serial {serial:.1f} s)", file=sys.stderr)
+    top = out["by_workers"][str(max(workers))]
+    out.update(workers=top["workers"], wall_s=top["wall_s"], points_per_s=top["points_per_s"],
+               overhead_per_point_s=top["overhead_per_point_s"], overhead_fraction=top["overhead_fraction"])
+    return out
+
+
+def main_sweep() -> int:
+    """``python benchmarks/run.py --sweep``: add ``sweep`` to results.json (the rest is kept)."""
+    path = HERE / "results.json"
+    res = json.loads(path.read_text()) if path.exists() else {"machine": machine()}
+    res["sweep"] = bench_sweep()
+    path.write_text(json.dumps(res, indent=2) + "\n")
+    write_readme_table(res)
+    print(json.dumps(res["sweep"], indent=1))
     return 0
 
 
@@ -216,6 +285,14 @@ def readme_table(res: dict) -> str:
     lines += ["", "| run | wall [s] | dynamics evaluations | real-time factor |", "|---|---|---|---|"]
     for k, v in res["simulate"].items():
         lines.append(f"| {k} | {v['wall_s']:.3f} | {v['rhs_evaluations']} | {v['realtime_factor']:.1f} |")
+    sw = res.get("sweep")
+    if sw:
+        lines += ["", f"| sweep ({sw['points']} propulsion runs of {sw['duration_s']:g} s, Dask LocalCluster) | wall [s] "
+                      "| points/s | engine overhead per point [s] | overhead / work per point |", "|---|---|---|---|---|",
+                  f"| one process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} | — | — |"]
+        for w in sw["by_workers"].values():
+            lines.append(f"| {w['workers']} worker(s) | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
+                         f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % |")
     if res["agreement"]:
         ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items() if isinstance(v, dict))
         lines += ["", f"Pinocchio vs. sympy reference, accelerations at {N_AGREEMENT} random states, largest "
@@ -239,6 +316,8 @@ def write_readme_table(res: dict) -> None:
 
 
 if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--sweep":
+        raise SystemExit(main_sweep())
     if len(sys.argv) > 1 and sys.argv[1] == "--table":
         write_readme_table(json.loads((HERE / "results.json").read_text()))
         raise SystemExit(0)

@@ -378,6 +378,7 @@ def _outcome(model, res, s, point, wall) -> dict:
         "max_abs_phi_r": float(np.max(np.abs(res.coord("phi_r")))),
         "max_abs_rho": float(np.max(np.abs(res.coord("rho")))) if has_rho else math.nan,
         "max_abs_delta": float(np.max(np.abs(res.coord("delta")))),
+        "max_abs_delta_gait": float(np.max(np.abs(res.coord("delta")[gait]))) if gait.any() else math.nan,
         "peak_tau_delta": float(np.max(np.abs(tau[:, i_d]))),
         "peak_tau_rho": float(np.max(np.abs(tau[:, i_r]))) if i_r is not None else math.nan,
         "rms_tau_delta_gait": rms(tau[:, i_d]),
@@ -398,7 +399,7 @@ def _outcome(model, res, s, point, wall) -> dict:
 #: Result columns with their types (every row has every column; a value a run does not have is NaN / "").
 RESULT_COLUMNS = {
     "status": str, "message": str, "t_event": float, "t_end": float, "speed_at_switch": float,
-    "final_speed": float, "max_abs_phi_r": float, "max_abs_rho": float, "max_abs_delta": float,
+    "final_speed": float, "max_abs_phi_r": float, "max_abs_rho": float, "max_abs_delta": float, "max_abs_delta_gait": float,
     "peak_tau_delta": float, "peak_tau_rho": float, "rms_tau_delta_gait": float, "rms_tau_rho_gait": float,
     "work_inputs": float, "energy_balance_error": float, "steer_saturation_fraction": float,
     "lean_saturation_fraction": float, "upright_at_end": bool, "steady_at_end": bool, "stabilized": bool,

@@ -1,0 +1,321 @@
+"""``bike-pin gait-maps``: regenerate ``docs/gait_maps.md`` and its figures from sweeps.
+
+Which steering gaits propel which bicycle from rest, how fast and within
+which torques.  Every number in the page comes from the sweep tables this
+module runs (one resumable sweep directory for all maps, so a rerun, or a
+run at a higher resolution, reuses every point already computed).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from .maps import plot_gait_map
+from .sweep import _clean, load_table, sweep
+
+#: Human-scale torque limits [N m] (the justification is written into the page, see HUMAN_LIMITS_TEXT).
+HUMAN_LIMITS = {"max_steer_torque": 30.0, "max_lean_torque": 100.0}
+HUMAN_LIMITS_TEXT = (
+    "**Human-scale limits: |tau_delta| <= {max_steer_torque:g} N m, |tau_rho| <= {max_lean_torque:g} N m.** "
+    "The lean torque is made by the trunk's lateral flexors and the hip muscles of a seated rider. Maximal "
+    "isometric trunk strength measured in sitting is about 500 N of flexion force and 900 N of extension force "
+    "at a pad on the chest (Kocjan and Sarabon, *J. Sports Sci. Med.* 13:365-370, 2014, 60 healthy adults); "
+    "with the pad some 0.3-0.4 m above the lumbosacral joint that is 150-350 N m, and lateral flexion is the "
+    "weaker direction in that study's frontal-plane tests. The gait asks for the torque at 1 Hz for 12 s, "
+    "which no one sustains at a maximal voluntary effort: {max_lean_torque:g} N m is a hard, repeatable "
+    "effort, not a maximum. The steer torque is two hands pushing and pulling on a handlebar about 0.6 m wide: "
+    "{max_steer_torque:g} N m is a force of {hand_force:.0f} N per hand, a firm but ordinary grip force; the "
+    "steering torques measured on instrumented bicycles in ordinary riding are far smaller (J. K. Moore, "
+    "*Human Control of a Bicycle*, PhD thesis, UC Davis, 2012; S. M. Cain, PhD thesis, University of "
+    "Michigan, 2013). Change them in `bike_pin/studies/gait_maps.py` (`HUMAN_LIMITS`) and rerun.")
+#: Half the width of the handlebar the steer-torque limit is converted with [m].
+HANDLEBAR_HALF_WIDTH = 0.3
+
+#: Swept ranges: steer amplitude [rad], gait frequency [Hz], initial roll rate [rad/s], lean-torque limit [N m].
+LEAN_LIMIT = (100.0, 700.0)
+AMPLITUDE = (0.2, 0.6)
+FREQUENCY = (0.5, 2.0)
+ROLL_RATE = (-0.3, 0.3)
+#: The seed's gait (Sec. 4.4) and the scenario's initial roll rate.
+DEFAULT_GAIT = {"amplitude": 0.4, "frequency": 1.0, "roll_rate": -0.1}
+
+
+def _axis(lo: float, hi: float, n: int) -> list:
+    return [_clean(lo + i * (hi - lo) / (n - 1)) for i in range(n)]
+
+
+def _maps(resolution: int, real_params: Optional[str]) -> List[dict]:
+    n = resolution
+    amp, freq, roll = _axis(*AMPLITUDE, n), _axis(*FREQUENCY, n), _axis(*ROLL_RATE, n)
+    # the seed's gait (and the sensitivity table's roll rates +-0.1 rad/s) are on every map
+    for vals, extra in ((amp, (0.4,)), (freq, (1.0,)), (roll, (-0.1, 0.1))):
+        vals.extend(v for v in extra if v not in vals)
+        vals.sort()
+    maps = [
+        dict(id="seed_amplitude_frequency", params="seed", grid={"amplitude": amp, "frequency": freq}, fixed={},
+             title="seed bicycle: amplitude x frequency"),
+        dict(id="seed_roll_rate_amplitude", params="seed", grid={"roll_rate": roll, "amplitude": amp}, fixed={},
+             title="seed bicycle: initial roll rate x amplitude (1 Hz)"),
+        dict(id="seed_amplitude_frequency_limited", params="seed", grid={"amplitude": amp, "frequency": freq},
+             fixed=dict(HUMAN_LIMITS), title="seed bicycle, human torque limits: amplitude x frequency"),
+        dict(id="seed_roll_rate_amplitude_limited", params="seed", grid={"roll_rate": roll, "amplitude": amp},
+             fixed=dict(HUMAN_LIMITS), title="seed bicycle, human torque limits: roll rate x amplitude"),
+        dict(id="seed_lean_limit_amplitude", params="seed",
+             grid={"max_lean_torque": _axis(*LEAN_LIMIT, n), "amplitude": amp}, fixed={},
+             title="seed bicycle: lean-torque limit x amplitude (1 Hz, steer torque unlimited)"),
+        dict(id="seed_feedforward", params="seed", grid={"amplitude": amp, "feedforward": [False, True]}, fixed={},
+             title=None),
+    ]
+    if real_params:
+        maps += [
+            dict(id="real_amplitude_frequency", params=real_params, grid={"amplitude": amp, "frequency": freq},
+                 fixed={}, title=f"{real_params}: amplitude x frequency"),
+            dict(id="real_amplitude_frequency_limited", params=real_params,
+                 grid={"amplitude": amp, "frequency": freq}, fixed=dict(HUMAN_LIMITS),
+                 title=f"{real_params}, human torque limits: amplitude x frequency"),
+        ]
+    return maps
+
+
+def steer_loop_response(kp: float, kd: float, frequency: float):
+    """``|H|`` and ``arg H`` [deg] of the steer loop without feed-forward, ``(K_d s + K_p) / (s^2 + K_d s + K_p)``."""
+    s = 2j * math.pi * frequency
+    h = (kd * s + kp) / (s * s + kd * s + kp)
+    return abs(h), math.degrees(np.angle(h))
+
+
+# ---------------------------------------------------------------------------
+def _best(t):
+    ok = t[t["stabilized"]]
+    if not len(ok):
+        return None
+    return ok.loc[ok["speed_at_switch"].idxmax()]
+
+
+def _row_at(t, **kv):
+    sel = np.ones(len(t), bool)
+    for k, v in kv.items():
+        sel &= np.isclose(t[k].astype(float), float(v))
+    rows = t[sel]
+    return rows.iloc[0] if len(rows) else None
+
+
+def _f(x, fmt=".3f"):
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
+
+
+def _gait(r) -> str:
+    return (f"delta_a = {r['amplitude']:.3g} rad, 1/T = {r['frequency']:.3g} Hz, roll rate "
+            f"{(r['roll_rate'] if math.isfinite(r['roll_rate']) else -0.1):.3g} rad/s")
+
+
+def _summary_line(t) -> str:
+    n = len(t)
+    st = int(t["stabilized"].sum())
+    fin = int((t["status"] == "finished").sum())
+    b = _best(t)
+    out = f"{n} runs: {st} end upright and stabilized, {fin} finish, {n - fin} end early"
+    ends = t.loc[t["status"] != "finished", "status"].value_counts()
+    if len(ends):
+        out += " (" + ", ".join(f"{k} {v}" for k, v in ends.items()) + ")"
+    out += ". "
+    if b is None:
+        out += "No gait in the swept range ends upright and stabilized."
+    else:
+        out += (f"Fastest stabilized gait: {_gait(b)}: {b['speed_at_switch']:.3f} m/s at the switch, "
+                f"{b['final_speed']:.3f} m/s at the end; peak |tau_delta| {b['peak_tau_delta']:.0f} N m, "
+                f"peak |tau_rho| {b['peak_tau_rho']:.0f} N m (rms {b['rms_tau_rho_gait']:.0f} N m during the gait).")
+    return out
+
+
+def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_params, resolution, wall) -> str:
+    from ..scenarios import OPTIONS
+
+    defaults = {o.name: o.default for o in OPTIONS}
+    kp, kd = float(defaults["steer_kp"]), float(defaults["steer_kd"])
+    gain, lag = steer_loop_response(kp, kd, 1.0)
+    t_af = tables["seed_amplitude_frequency"]
+    t_ra = tables["seed_roll_rate_amplitude"]
+    t_ff = tables["seed_feedforward"]
+    t_afl = tables["seed_amplitude_frequency_limited"]
+    t_ral = tables["seed_roll_rate_amplitude_limited"]
+    d = _row_at(t_af, amplitude=0.4, frequency=1.0)
+    lines = ["# Gait maps: which steering gaits propel the bicycle from rest", "",
+             "<!-- generated by `bike-pin gait-maps`; do not edit by hand -->", "",
+             f"Generated by `bike-pin gait-maps --out docs --resolution {resolution}` "
+             f"({sum(len(t) for t in tables.values())} runs of the `propulsion` scenario, "
+             f"{wall:.0f} s for the points not already in the sweep directory). "
+             "Each map is a `bike-pin sweep propulsion` over two settings: the gait (Eq. 16-17) runs for 12 s, "
+             "then the io-phi-rho controller (Sec. 4.3) tries to stabilize the bicycle until t = 20 s. Colour: "
+             "forward speed at the switch; grey: the run ended before the switch; outlined: the runs that end "
+             f"upright (|phi_r|, |rho| < 0.01 rad over the last 2 s) at constant speed, i.e. propelled to a speed "
+             "where the bicycle can be stabilized. Every other setting is the scenario's default.", ""]
+    if resolution < 20:
+        lines += [f"*Low resolution ({resolution} x {resolution}): the full maps are "
+                  "`bike-pin gait-maps --out docs --resolution 20` (400 points per map).*", ""]
+    # -- maps
+    for m in maps:
+        if m["title"] is None:
+            continue
+        t = tables[m["id"]]
+        lines += [f"## {m['title'][0].upper()}{m['title'][1:]}", "", f"![{m['title']}]({m['id']}.png)", "",
+                  _summary_line(t), ""]
+    # -- mechanism
+    lines += ["## What the maps show", ""]
+    if d is not None:
+        lines += [f"**The seed's gait** (delta_a = 0.4 rad, 1 Hz, initial roll rate -0.1 rad/s) reaches "
+                  f"{d['speed_at_switch']:.3f} m/s at the switch and ends at {d['final_speed']:.3f} m/s "
+                  f"({d['status']}{', stabilized' if d['stabilized'] else ''}); the rider's input work is "
+                  f"{d['work_inputs']:.1f} J, the kinetic energy it gains (energy balance error "
+                  f"{d['energy_balance_error']:.1e} J). Its lean torque peaks at {d['peak_tau_rho']:.0f} N m "
+                  f"and is {d['rms_tau_rho_gait']:.0f} N m rms during the gait; its steer torque peaks at "
+                  f"{d['peak_tau_delta']:.0f} N m.", ""]
+    # phase to the initial roll
+    amp_line = t_ra[np.isclose(t_ra["amplitude"], 0.4)].sort_values("roll_rate")
+    if len(amp_line):
+        good = amp_line[amp_line["stabilized"]]
+        lo = good.loc[good["speed_at_switch"].idxmin()] if len(good) else None
+        hi = good.loc[good["speed_at_switch"].idxmax()] if len(good) else None
+        neg = amp_line[amp_line["roll_rate"] < 0]
+        pos = amp_line[amp_line["roll_rate"] > 0]
+        lines += ["**Why the phase to the initial roll matters.** The steering command "
+                  "delta_d = delta_a sin(2 pi t / T) is a clock: it starts at t = 0 whatever the bicycle does. "
+                  "The bicycle starts at rest with a small roll rate, and below the critical speed its roll is "
+                  "unstable: in the first half-cycles the roll grows from that initial rate, and the lean loop "
+                  "(the second row of the pole-placement gain) answers it with the rider's lean torque. "
+                  "Propulsion is the work of the steer and lean torques, W = int(tau_delta delta_dot + "
+                  "tau_rho rho_dot) dt, and a torque only does work with the part of it in phase with its rate: "
+                  "whether the first steer swing meets a roll that is already moving the same way or the "
+                  "opposite way decides how much of the lean torque pumps energy in, and the forward speed that "
+                  "the rolling constraints make of it, before the motion settles into the periodic gait."]
+        if lo is not None and hi is not None:
+            lines[-1] += (f" At delta_a = 0.4 rad and 1 Hz, among the runs that end stabilized, the speed at "
+                          f"the switch goes from {lo['speed_at_switch']:.3f} m/s (initial roll rate "
+                          f"{lo['roll_rate']:+.3g} rad/s, input work {lo['work_inputs']:.1f} J) to "
+                          f"{hi['speed_at_switch']:.3f} m/s ({hi['roll_rate']:+.3g} rad/s, "
+                          f"{hi['work_inputs']:.1f} J)")
+        lines[-1] += (f"; {int(neg['stabilized'].sum())} of {len(neg)} negative and {int(pos['stabilized'].sum())} "
+                      f"of {len(pos)} positive initial roll rates end stabilized (the others: "
+                      + (", ".join(f"{k} {v}" for k, v in amp_line.loc[~amp_line['stabilized'], 'status']
+                                   .value_counts().items()) or "none")
+                      + "). The roll rate enters only the initial condition, so the whole difference is made in "
+                        "the start-up transient.")
+        lines.append("")
+    # feed-forward
+    off = t_ff[~t_ff["feedforward"].astype(bool)].sort_values("amplitude")
+    on = t_ff[t_ff["feedforward"].astype(bool)].sort_values("amplitude")
+    r_off, r_on = _row_at(off, amplitude=0.4), _row_at(on, amplitude=0.4)
+    if r_off is not None and r_on is not None:
+        txt = (f"**Why feed-forward gains less.** Eq. 17 as printed has no delta_ddot_d term; then the steer "
+               f"follows the command through H(s) = (K_d s + K_p)/(s^2 + K_d s + K_p), which at 1 Hz with the "
+               f"default K_p = {kp:g} 1/s^2, K_d = {kd:g} 1/s has |H| = {gain:.3f} and arg H = {lag:.1f} deg: the "
+               f"steer swings {100 * (gain - 1):.0f} % wider than delta_a and lags. The largest steer angle "
+               f"during the gait shows it: {r_off['max_abs_delta_gait']:.3f} rad without feed-forward, "
+               f"{r_on['max_abs_delta_gait']:.3f} rad with it, at delta_a = 0.4 rad. The speed at the switch is {_f(r_off['speed_at_switch'])} m/s "
+               f"without and {_f(r_on['speed_at_switch'])} m/s with feed-forward.")
+        ok_on = on[on["speed_at_switch"].notna()]
+        if len(ok_on) >= 2 and math.isfinite(r_off["speed_at_switch"]):
+            a_eq = 0.4 * gain
+            v_eq = float(np.interp(a_eq, ok_on["amplitude"], ok_on["speed_at_switch"]))
+            txt += (f" With feed-forward and the amplitude raised to |H| x 0.4 = {a_eq:.3f} rad (interpolated "
+                    f"on the feed-forward line of delta_a) the speed at the switch is {v_eq:.3f} m/s: the wider "
+                    f"swing accounts for {'most' if abs(v_eq - r_off['speed_at_switch']) < 0.5 * abs(r_off['speed_at_switch'] - r_on['speed_at_switch']) else 'only part'} "
+                    f"of the difference; what remains is the phase lag and the start-up transient, the only other differences "
+                    f"between the two laws.")
+        lines += [txt, ""]
+    # torque limits
+    lines += [HUMAN_LIMITS_TEXT.format(hand_force=HUMAN_LIMITS["max_steer_torque"] / (2 * HANDLEBAR_HALF_WIDTH),
+                                       **HUMAN_LIMITS), ""]
+    st_u, st_l = int(t_af["stabilized"].sum()), int(t_afl["stabilized"].sum())
+    txt = (f"**Within human torques.** Over amplitude x frequency, {st_u} of {len(t_af)} gaits end stabilized "
+           f"without limits and {st_l} of {len(t_afl)} with them; over roll rate x amplitude "
+           f"{int(t_ra['stabilized'].sum())} of {len(t_ra)} and {int(t_ral['stabilized'].sum())} of {len(t_ral)}.")
+    dl = _row_at(t_afl, amplitude=0.4, frequency=1.0)
+    if dl is not None:
+        txt += (f" The seed's gait within the limits: {dl['status']}"
+                f"{' at t = ' + format(dl['t_event'], '.2f') + ' s' if dl['status'] != 'finished' else ''}, "
+                f"lean torque on its limit {100 * dl['lean_saturation_fraction']:.0f} % and steer torque "
+                f"{100 * dl['steer_saturation_fraction']:.0f} % of the run.")
+    if d is not None:
+        txt += (f" Without limits its lean torque peaks at {d['peak_tau_rho']:.0f} N m, at t = 0, where the "
+                f"pole-placement gain acts on the initial state (steer 0.1 rad, bicycle at rest).")
+    t_ll = tables["seed_lean_limit_amplitude"]
+    ok = t_ll[t_ll["stabilized"]]
+    if len(ok):
+        txt += (f" The lean-torque-limit map (steer torque unlimited) shows how much lean torque the gait needs: "
+                f"the smallest limit with a stabilized gait in the swept range is {ok['max_lean_torque'].min():.0f} "
+                f"N m ({int(len(ok))} of {len(t_ll)} points stabilized).")
+    else:
+        txt += (f" With the steer torque unlimited and the lean torque limited to {LEAN_LIMIT[0]:.0f}-"
+                f"{LEAN_LIMIT[1]:.0f} N m, no gait in the swept range ends stabilized ({len(t_ll)} runs).")
+    lines += [txt, ""]
+    # real bicycle
+    lines += ["## A real bicycle with a leaning rider", ""]
+    if real_params:
+        t_r, t_rl = tables["real_amplitude_frequency"], tables["real_amplitude_frequency_limited"]
+        for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl)):
+            b = _best(t)
+            if b is None:
+                lines.append(f"- `{real_params}`, {label}: no gait in the swept range (delta_a {AMPLITUDE[0]}-"
+                             f"{AMPLITUDE[1]} rad, {FREQUENCY[0]}-{FREQUENCY[1]} Hz) ends upright and "
+                             f"stabilized ({len(t)} runs).")
+            else:
+                lines.append(f"- `{real_params}`, {label}: best gait {_gait(b)}: {b['speed_at_switch']:.3f} m/s "
+                             f"at the switch, peak |tau_rho| {b['peak_tau_rho']:.0f} N m, peak |tau_delta| "
+                             f"{b['peak_tau_delta']:.0f} N m ({int(t['stabilized'].sum())} of {len(t)} gaits "
+                             f"stabilized).")
+        lines.append("")
+    else:
+        lines += ["Not generated: run `bike-pin gait-maps --out docs --real-params SET` with the parameter set of "
+                  "a real bicycle with a leaning rider (e.g. one converted from bicycleparameters).", ""]
+    lines += ["## Reproduce", "", "```", f"bike-pin gait-maps --out docs --resolution {resolution}"
+              + (f" --real-params {real_params}" if real_params else ""), "```", "",
+              "The sweeps are kept in `--cache` (default `OUT/gait_maps_data`, not under version control): a rerun "
+              "computes only missing points. One map by hand, e.g. "
+              "`bike-pin sweep propulsion --grid amplitude=0.2:0.6:0.02 --grid frequency=0.5:2:0.075 "
+              "--out sweeps/af --plot af.png`.", ""]
+    text = "\n".join(lines)
+    (out / "gait_maps.md").write_text(text)
+    return text
+
+
+def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, scheduler: Optional[str] = None,
+             cache=None, real_params: Optional[str] = None, quiet: bool = False) -> int:
+    """Run the sweeps, draw the maps into ``out`` and write ``out/gait_maps.md``; exit status 0."""
+    from .sweep import SweepError, _start_client
+
+    if not (isinstance(resolution, int) and 2 <= resolution <= 200):
+        raise SweepError(f"--resolution must be an integer in 2..200, got {resolution!r}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cache = Path(cache) if cache else out / "gait_maps_data"
+    maps = _maps(resolution, real_params)
+    show = not quiet and sys.stderr.isatty()
+    wall0 = time.perf_counter()
+    client, cluster = _start_client(workers, scheduler)
+    tables = {}
+    try:
+        for m in maps:
+            t = sweep("propulsion", [m["params"]], grid=m["grid"], fixed=m["fixed"], out=cache, client=client,
+                      progress=show)
+            if t.attrs["summary"]["lost"]:
+                raise SweepError(f"{t.attrs['summary']['lost']} points of {m['id']} were lost; rerun to compute them")
+            tables[m["id"]] = t
+            if m["title"] is not None:
+                x, y = list(m["grid"])
+                plot_gait_map(t, out / f"{m['id']}.png", x, y, title=m["title"])
+            if not quiet:
+                print(f"{m['id']}: {len(t)} points, {t.attrs['summary']['computed']} computed", file=sys.stderr)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    _write_page(out, maps, tables, real_params, resolution, time.perf_counter() - wall0)
+    if not quiet:
+        print(f"wrote {out / 'gait_maps.md'}", file=sys.stderr)
+    return 0
