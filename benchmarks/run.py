@@ -206,20 +206,35 @@ def main() -> int:
 
 
 #: Sweep benchmark: points (a grid of the seed's gait), run length [s], worker counts.
-SWEEP_GRID = {"amplitude": [0.35, 0.4], "frequency": [0.9, 1.0, 1.1, 1.2]}
+SWEEP_GRID = {"amplitude": [0.35, 0.4], "frequency": [0.9, 1.0, 1.1, 1.2], "roll_rate": [-0.1, 0.1]}
 SWEEP_DURATION = 20.0
 SWEEP_WORKERS = (1, 2)
 
 
-def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATION) -> dict:
+def _warm_worker():
+    """Import the package on a worker (its one-time start-up cost, timed apart from the sweep)."""
+    import warnings
+
+    import bike_pin.studies.sweep  # noqa: F401
+    from bike_pin.model import build_model
+    from bike_pin.params import InertiaWarning
+
+    warnings.simplefilter("ignore", InertiaWarning)
+    build_model("seed")
+    return True
+
+
+def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATION, switch_time: float = 12.0) -> dict:
     """The Dask sweep against the same points run one after another in one process.
 
-    ``overhead_per_point`` is ``(wall * workers - serial) / points`` [s]: the
-    engine's cost per point (cluster start, scheduling, transfer, Parquet
-    writes, compaction) beyond the work itself, where ``serial`` is the sum of
-    the plain scenario runs in this process; ``overhead_fraction`` is its
-    ratio to the work per point.  Each sweep starts its own LocalCluster, as
-    the CLI does (its start-up is part of ``wall_s``, and reported alone).
+    ``overhead_per_point_s`` is ``(wall * workers - serial) / points`` [s]: the
+    engine's cost per point (scheduling, transfer, the worker model cache,
+    Parquet writes, compaction) beyond the work itself, where ``serial`` is the
+    sum of the plain scenario runs in this process and ``wall`` the sweep on a
+    started cluster; ``overhead_fraction`` is its ratio to the work per point.
+    The one-time costs, starting the LocalCluster and importing the package
+    on each worker, are reported apart (``cluster_start_s``, ``worker_warmup_s``)
+    and included in ``cold_wall_s``, what the CLI takes from nothing.
     """
     import itertools
     import tempfile
@@ -235,24 +250,32 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
     model = build_model("seed")
     t0 = time.perf_counter()
     for p in points:
-        run("propulsion", model, duration=duration, **p)
+        run("propulsion", model, duration=duration, switch_time=switch_time, **p)
     serial = time.perf_counter() - t0
-    out = {"points": len(points), "duration_s": duration, "serial_s": serial,
+    out = {"points": len(points), "duration_s": duration, "switch_time_s": switch_time, "serial_s": serial,
            "work_per_point_s": serial / len(points), "by_workers": {}}
     for w in workers:
         t0 = time.perf_counter()
         client, cluster = _start_client(w, None)
         start = time.perf_counter() - t0
-        client.close()
-        cluster.close()
-        with tempfile.TemporaryDirectory() as d:
+        try:
             t0 = time.perf_counter()
-            table = sweep("propulsion", ["seed"], grid=grid, fixed={"duration": duration}, out=d, workers=w)
-            wall = time.perf_counter() - t0
-        assert table.attrs["summary"]["computed"] == len(points)
+            client.run(_warm_worker)
+            warm = time.perf_counter() - t0
+            with tempfile.TemporaryDirectory() as d:
+                t0 = time.perf_counter()
+                table = sweep("propulsion", ["seed"], grid=grid,
+                              fixed={"duration": duration, "switch_time": switch_time}, out=d, client=client)
+                wall = time.perf_counter() - t0
+        finally:
+            client.close()
+            cluster.close()
+        if table.attrs["summary"]["computed"] != len(points):
+            raise RuntimeError(f"sweep benchmark: {table.attrs['summary']}")
         over = (wall * w - serial) / len(points)
         out["by_workers"][str(w)] = {"workers": w, "wall_s": wall, "points_per_s": len(points) / wall,
-                                     "cluster_start_s": start, "overhead_per_point_s": over,
+                                     "cluster_start_s": start, "worker_warmup_s": warm,
+                                     "cold_wall_s": start + warm + wall, "overhead_per_point_s": over,
                                      "overhead_fraction": over / (serial / len(points)),
                                      "speedup_vs_serial": serial / wall}
         print(f"sweep, {w} workers: {wall:.1f} s for {len(points)} points (serial {serial:.1f} s)", file=sys.stderr)
@@ -288,11 +311,13 @@ def readme_table(res: dict) -> str:
     sw = res.get("sweep")
     if sw:
         lines += ["", f"| sweep ({sw['points']} propulsion runs of {sw['duration_s']:g} s, Dask LocalCluster) | wall [s] "
-                      "| points/s | engine overhead per point [s] | overhead / work per point |", "|---|---|---|---|---|",
-                  f"| one process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} | — | — |"]
+                      "| points/s | engine overhead per point [s] | overhead / work per point | cluster start + "
+                      "worker warm-up [s] |", "|---|---|---|---|---|---|",
+                  f"| one process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} | — | — | — |"]
         for w in sw["by_workers"].values():
             lines.append(f"| {w['workers']} worker(s) | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
-                         f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % |")
+                         f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % | "
+                         f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
     if res["agreement"]:
         ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items() if isinstance(v, dict))
         lines += ["", f"Pinocchio vs. sympy reference, accelerations at {N_AGREEMENT} random states, largest "

@@ -407,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="grid points per axis (default: %(default)s, 400-point maps)")
     sp.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
     sp.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    sp.add_argument("--cache", help="sweep directory kept between runs (default: OUT/gait_maps_data)")
+    sp.add_argument("--cache", help="sweep directory kept between runs (default: out/gait_maps_data)")
     sp.add_argument("--real-params", default=None,
                     help="parameter set of the real bicycle with a leaning rider (preset or TOML file)")
     sp.add_argument("--quiet", action="store_true")

@@ -211,3 +211,45 @@ def test_acceptance_command_default_row_equals_single_run(tmp_path):
     again = json.loads(_cli(*argv, timeout=600).stdout)
     assert (again["computed"], again["resumed"]) == (0, 6)
     assert [t["key"] for t in again["table"]] == [t["key"] for t in d["table"]]
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_existing_cluster_from_dask_scheduler_and_dask_worker(tmp_path):
+    """The README's recipe: `dask scheduler`, `dask worker`, then `bike-pin sweep --scheduler`."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    if not Path(dask).exists():
+        pytest.skip("the dask command is not installed next to this Python")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], env=_env(), cwd=tmp_path,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)]
+    try:
+        procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", "2", "--nthreads", "1",
+                                       "--no-dashboard"], env=_env(), cwd=tmp_path, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, start_new_session=True))
+        from distributed import Client
+
+        with Client(addr, timeout=60) as c:
+            c.wait_for_workers(2, timeout=120)
+        r = _cli("sweep", "propulsion", "--grid", "amplitude=0.3:0.4:0.1", "--duration", "3", "--switch-time", "2",
+                 "--scheduler", addr, "--out", str(tmp_path / "out"), "--json", timeout=600)
+        assert r.returncode == 0, r.stderr
+        d = json.loads(r.stdout)
+        assert (d["points"], d["computed"], d["failed"]) == (2, 2, 0)
+        assert all(t["status"] == "finished" for t in d["table"])
+    finally:
+        for p in reversed(procs):
+            os.killpg(p.pid, signal.SIGTERM)
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)

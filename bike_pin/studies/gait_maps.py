@@ -41,6 +41,8 @@ LEAN_LIMIT = (100.0, 700.0)
 AMPLITUDE = (0.2, 0.6)
 FREQUENCY = (0.5, 2.0)
 ROLL_RATE = (-0.3, 0.3)
+#: Sweep directory kept between runs (under out/, which git ignores).
+DEFAULT_CACHE = "out/gait_maps_data"
 #: The seed's gait (Sec. 4.4) and the scenario's initial roll rate.
 DEFAULT_GAIT = {"amplitude": 0.4, "frequency": 1.0, "roll_rate": -0.1}
 
@@ -110,8 +112,12 @@ def _f(x, fmt=".3f"):
 
 
 def _gait(r) -> str:
-    return (f"delta_a = {r['amplitude']:.3g} rad, 1/T = {r['frequency']:.3g} Hz, roll rate "
-            f"{(r['roll_rate'] if math.isfinite(r['roll_rate']) else -0.1):.3g} rad/s")
+    out = (f"delta_a = {r['amplitude']:.3g} rad, 1/T = {r['frequency']:.3g} Hz, roll rate "
+           f"{(r['roll_rate'] if math.isfinite(r['roll_rate']) else DEFAULT_GAIT['roll_rate']):.3g} rad/s")
+    for k, label in (("max_lean_torque", "lean"), ("max_steer_torque", "steer")):
+        if k in r and math.isfinite(r[k]):
+            out += f", {label}-torque limit {r[k]:.0f} N m"
+    return out
 
 
 def _summary_line(t) -> str:
@@ -134,9 +140,9 @@ def _summary_line(t) -> str:
 
 
 def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_params, resolution, wall) -> str:
-    from ..scenarios import OPTIONS
+    from .sweep import option_default, scenario_options
 
-    defaults = {o.name: o.default for o in OPTIONS}
+    defaults = {n: option_default(o, "propulsion") for n, o in scenario_options("propulsion").items()}
     kp, kd = float(defaults["steer_kp"]), float(defaults["steer_kd"])
     gain, lag = steer_loop_response(kp, kd, 1.0)
     t_af = tables["seed_amplitude_frequency"]
@@ -275,7 +281,7 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
                   "a real bicycle with a leaning rider (e.g. one converted from bicycleparameters).", ""]
     lines += ["## Reproduce", "", "```", f"bike-pin gait-maps --out docs --resolution {resolution}"
               + (f" --real-params {real_params}" if real_params else ""), "```", "",
-              "The sweeps are kept in `--cache` (default `OUT/gait_maps_data`, not under version control): a rerun "
+              f"The sweeps are kept in `--cache` (default `{DEFAULT_CACHE}`, not under version control): a rerun "
               "computes only missing points. One map by hand, e.g. "
               "`bike-pin sweep propulsion --grid amplitude=0.2:0.6:0.02 --grid frequency=0.5:2:0.075 "
               "--out sweeps/af --plot af.png`.", ""]
@@ -293,7 +299,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
         raise SweepError(f"--resolution must be an integer in 2..200, got {resolution!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cache = Path(cache) if cache else out / "gait_maps_data"
+    cache = Path(cache) if cache else Path(DEFAULT_CACHE)
     maps = _maps(resolution, real_params)
     show = not quiet and sys.stderr.isatty()
     wall0 = time.perf_counter()

@@ -66,8 +66,10 @@ def scenario_options(scenario: str) -> Dict[str, object]:
 
     Each record has ``name``, ``default``, ``help``, ``kind`` (``"float"``,
     ``"bool"``, ``"choice:a,b"``) and, where the scenario table gives them,
-    ``scenarios`` (the scenarios it applies to) and a valid range.  This is
-    the only function of the studies that reads :data:`bike_pin.scenarios.OPTIONS`.
+    ``scenarios`` (the scenarios it applies to), a per-scenario default
+    (``default_for``) and a validity check (``check``), which the sweep uses
+    (:func:`option_default`, :func:`_check_value`).  This is the only function
+    of the studies that reads :data:`bike_pin.scenarios.OPTIONS`.
     """
     from .. import scenarios
 
@@ -82,12 +84,11 @@ def scenario_options(scenario: str) -> Dict[str, object]:
     return out
 
 
-def _option_range(opt) -> Optional[Tuple[float, float]]:
-    for attr in ("range", "bounds", "valid_range"):
-        r = getattr(opt, attr, None)
-        if r is not None:
-            return tuple(r)
-    return None
+def option_default(opt, scenario: str):
+    """The default of an option in ``scenario`` (a per-scenario default where the table gives one)."""
+    if hasattr(opt, "default_for"):
+        return opt.default_for(scenario)
+    return opt.default
 
 
 def _parse_value(opt, text: str):
@@ -120,9 +121,12 @@ def _clean(v: float) -> float:
 
 
 def _check_value(opt, v):
-    r = _option_range(opt)
-    if r is not None and isinstance(v, float) and not (r[0] <= v <= r[1]):
-        raise SweepError(f"option {opt.name!r} must be within [{r[0]}, {r[1]}], got {v}")
+    """``v`` checked against the option's type and valid range, where the option table defines them."""
+    if hasattr(opt, "check"):
+        try:
+            return opt.check(v)
+        except ValueError as exc:
+            raise SweepError(str(exc)) from None
     return v
 
 
@@ -262,13 +266,13 @@ def make_points(scenario: str, psets: Sequence[ParamSet], variations: Sequence[d
     """The product of parameter sets and setting variations, with the ``fixed`` settings."""
     options = scenario_options(scenario)
     fixed = {k: v for k, v in (fixed or {}).items() if v is not None}
-    for k in fixed:
-        _lookup(options, k, scenario)
+    for k, v in fixed.items():
+        _check_value(_lookup(options, k, scenario), v)
     pts, seen = [], set()
     for ps in psets:
         for var in variations:
             explicit = {**fixed, **var}
-            full = {n: explicit.get(n, o.default) for n, o in options.items()}
+            full = {n: explicit.get(n, option_default(o, scenario)) for n, o in options.items()}
             key = point_key(scenario, ps, full)
             if key in seen:
                 continue
@@ -509,6 +513,13 @@ def _start_client(workers: Optional[int], scheduler: Optional[str]):
 DEFAULT_PARAMS = {"free": "meijaard2007"}
 
 
+def _default_params(scenario: str) -> str:
+    from .. import scenarios
+
+    table = getattr(scenarios, "DEFAULT_PARAMS", DEFAULT_PARAMS)
+    return table.get(scenario, "seed")
+
+
 def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Mapping[str, Sequence]] = None,
           samples: Optional[int] = None, seed: Optional[int] = None,
           ranges: Optional[Mapping[str, Tuple[float, float]]] = None, fixed: Optional[Mapping] = None,
@@ -575,7 +586,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
     if scheduler and (workers is not None or client is not None):
         raise SweepError("give either --scheduler or --workers, not both")
     if params is None:
-        params = [DEFAULT_PARAMS.get(scenario, "seed")]
+        params = [_default_params(scenario)]
     elif isinstance(params, str):
         params = [params]
     psets = resolve_param_sets(params)
