@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench reproduce venv clean
+.PHONY: demo test bench reproduce gait-maps venv clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -25,6 +25,9 @@ bench: $(STAMP)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/bike-pin reproduce --out docs --readme README.md
+
+gait-maps: $(STAMP)
+	$(VENV)/bin/bike-pin gait-maps --out docs --resolution 20
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

@@ -41,3 +41,20 @@ def test_gait_maps_page_figures_exist():
     assert len(figs) >= 5
     for fig in figs:
         assert (ROOT / "docs" / fig).exists(), fig
+
+
+def test_outline_is_the_boundary_of_the_stabilized_cells():
+    from bike_pin.studies.maps import _cell_edges, _outline_cells
+
+    np.testing.assert_allclose(_cell_edges(np.array([0.0, 1.0, 3.0])), [-0.5, 0.5, 2.0, 4.0])
+
+    class Axes:
+        def add_collection(self, lc):
+            self.segments = lc.get_segments()
+
+    ex, ey = _cell_edges(np.arange(3.0)), _cell_edges(np.arange(2.0))
+    S = np.array([[True, True, False], [False, True, False]])  # an L of three cells
+    ax = Axes()
+    _outline_cells(ax, ex, ey, S)
+    length = sum(float(np.abs(np.diff(s, axis=0)).sum()) for s in ax.segments)
+    assert len(ax.segments) == 8 and length == pytest.approx(8.0)  # perimeter of the L, unit cells

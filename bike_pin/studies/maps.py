@@ -38,6 +38,36 @@ def swept_settings(table, exclude: Sequence[str] = ()) -> list:
     return out
 
 
+def _cell_edges(u: np.ndarray) -> np.ndarray:
+    """Edges of the cells centred on the sorted values ``u`` (midpoints; the outer cells mirrored)."""
+    if len(u) == 1:
+        return np.array([u[0] - 0.5, u[0] + 0.5])
+    mid = 0.5 * (u[1:] + u[:-1])
+    return np.concatenate([[u[0] - (mid[0] - u[0])], mid, [u[-1] + (u[-1] - mid[-1])]])
+
+
+def _outline_cells(ax, ex: np.ndarray, ey: np.ndarray, S: np.ndarray) -> None:
+    """Draw the boundary of the region of cells where ``S`` (shape (ny, nx)) is true."""
+    ny, nx = S.shape
+    segs = []
+    for i in range(ny):
+        for j in range(nx):
+            if not S[i, j]:
+                continue
+            if j == 0 or not S[i, j - 1]:
+                segs.append([(ex[j], ey[i]), (ex[j], ey[i + 1])])
+            if j == nx - 1 or not S[i, j + 1]:
+                segs.append([(ex[j + 1], ey[i]), (ex[j + 1], ey[i + 1])])
+            if i == 0 or not S[i - 1, j]:
+                segs.append([(ex[j], ey[i]), (ex[j + 1], ey[i])])
+            if i == ny - 1 or not S[i + 1, j]:
+                segs.append([(ex[j], ey[i + 1]), (ex[j + 1], ey[i + 1])])
+    if segs:
+        from matplotlib.collections import LineCollection
+
+        ax.add_collection(LineCollection(segs, colors="k", linewidths=1.8))
+
+
 def plot_gait_map(table, path, x: Optional[str] = None, y: Optional[str] = None, title: Optional[str] = None,
                   color: str = "speed_at_switch", vmax: Optional[float] = None) -> dict:
     """Draw ``table`` over settings ``x`` and ``y`` (default: the first two swept) into ``path`` (PNG).
@@ -77,6 +107,8 @@ def plot_gait_map(table, path, x: Optional[str] = None, y: Optional[str] = None,
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
     vmax = vmax if vmax is not None else (np.nanmax(c) if np.isfinite(c).any() else 1.0)
+    # a run can roll backwards (negative speed): the scale starts at 0 or below
+    vmin = min(0.0, float(np.nanmin(c))) if np.isfinite(c).any() else 0.0
     is_grid = len(ux) * len(uy) == len(table) and len(ux) > 1 and len(uy) > 1
     if is_grid:
         ix = np.searchsorted(ux, xs)
@@ -85,11 +117,10 @@ def plot_gait_map(table, path, x: Optional[str] = None, y: Optional[str] = None,
         S = np.zeros((len(uy), len(ux)))
         C[iy, ix] = c
         S[iy, ix] = ok
-        im = ax.pcolormesh(ux, uy, np.ma.masked_invalid(C), cmap=cmap, vmin=0.0, vmax=vmax, shading="nearest")
-        if S.any() and not S.all():
-            ax.contour(ux, uy, S, levels=[0.5], colors="k", linewidths=1.5)
+        im = ax.pcolormesh(ux, uy, np.ma.masked_invalid(C), cmap=cmap, vmin=vmin, vmax=vmax, shading="nearest")
+        _outline_cells(ax, _cell_edges(ux), _cell_edges(uy), S.astype(bool))
     else:
-        im = ax.scatter(xs, ys, c=np.ma.masked_invalid(c), cmap=cmap, vmin=0.0, vmax=vmax, s=28,
+        im = ax.scatter(xs, ys, c=np.ma.masked_invalid(c), cmap=cmap, vmin=vmin, vmax=vmax, s=28,
                         plotnonfinite=True)
         ax.scatter(xs[ok], ys[ok], facecolors="none", edgecolors="k", s=60, linewidths=1.0)
     fig.colorbar(im, ax=ax, label="speed at the switch [m/s]" if color == "speed_at_switch" else color)

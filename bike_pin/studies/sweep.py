@@ -560,7 +560,10 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
     pandas.DataFrame
         One row per point in sweep order (``key``, ``scenario``, ``params``,
         ``params_name``, every option, then :data:`RESULT_COLUMNS`);
-        ``df.attrs["summary"]`` holds ``points, computed, resumed, failed, lost, wall_s, out``.
+        ``df.attrs["summary"]`` holds ``points, computed, resumed, failed, lost, wall_s, out``:
+        ``failed`` counts the points whose run did not finish (a fall, a
+        controller event, an ``"error"`` row, a lost point), ``lost`` those
+        lost to a dead worker or an interrupt.
         Points lost to a dead worker are rows with status ``"lost"`` (not stored: a rerun computes them).
 
     Raises
@@ -641,7 +644,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
                 if bar is not None:
                     bar.update()
                 fut.release()
-        if todo and not lost:
+        if not lost:
             store.compact()
     finally:
         if bar is not None:
