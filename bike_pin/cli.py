@@ -391,7 +391,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--seed", type=int, help="seed of the Latin-hypercube samples")
     sp.add_argument("--range", action="append", default=[], metavar="NAME=A:B",
                     help="sample an option within [A, B]; repeat for more dimensions")
-    sp.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
+    sp.add_argument("--workers", type=int,
+                    help="worker processes of the local Dask cluster (default: one per core; 0: in this process)")
     sp.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
     sp.add_argument("--out", required=True, help="sweep directory (Parquet dataset DIR/points; resumable)")
     sp.add_argument("--plot", help="write a gait map (PNG) over the first two swept settings")
