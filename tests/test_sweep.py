@@ -122,22 +122,28 @@ def test_local_cluster_sweep_resume_and_rows_equal_single_runs(cluster, tmp_path
 
 def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
     grid = parse_grid("propulsion", ["amplitude=0.3:0.45:0.05", "frequency=1:1.5:0.5"])
-    seen = []
+    pids = set(cluster.run(os.getpid).values())
+    seen, killed = [], []
 
     def on_result(row):
         seen.append(row["key"])
-        if len(seen) == 1:
-            # the worker that ran the first point has taken the next one: kill it mid-run
-            os.kill(int(row["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
+        if not killed:
+            # the other worker has not reported yet: it is in the middle of its first point
+            done_by = int(row["worker"].rsplit(":", 1)[1])
+            victim, = pids - {done_by}
+            os.kill(victim, signal.SIGKILL)
+            killed.append(victim)
 
     table = bp.sweep("propulsion", ["seed"], grid=grid, fixed=SHORT, out=tmp_path, client=cluster,
                      on_result=on_result)
     s = table.attrs["summary"]
-    assert s["points"] == 8 and s["lost"] == 0 and s["computed"] == 8
+    assert killed and s["points"] == 8 and s["lost"] == 0 and s["computed"] == 8
     assert not set(table["status"]) & {"lost", "error"}  # every point ran to its physical end
     stored = load_table(tmp_path)
     assert set(seen) == set(stored["key"]) == set(table["key"])
-    assert len(set(table["worker"])) >= 2
+    # the killed process finished nothing after the kill; its point was run again elsewhere
+    ran_by = table["worker"].str.rsplit(":", n=1).str[1].astype(int)
+    assert (ran_by == killed[0]).sum() <= 1
 
 
 def test_sigint_of_the_cli_keeps_finished_points_and_rerun_resumes(tmp_path):
