@@ -80,6 +80,10 @@ def test_point_keys_are_stable_and_cover_params_and_defaults():
     assert make_points("propulsion", ps, [{"amplitude": 0.41}])[0].key != p1[0].key
     assert make_points("propulsion", resolve_param_sets(["meijaard2007"]), [{}])[0].key != p1[0].key
     assert make_points("circle", ps, [{}])[0].key != p1[0].key
+    # an integer and the same float are one point; an unknown option is an error
+    assert make_points("propulsion", ps, [{"steer_kp": 100}])[0].key == p1[0].key
+    with pytest.raises(SweepError, match="no option 'amplitud'"):
+        make_points("propulsion", ps, [{"amplitud": 0.4}])
 
 
 def test_local_cluster_sweep_resume_and_rows_equal_single_runs(cluster, tmp_path):
@@ -92,6 +96,11 @@ def test_local_cluster_sweep_resume_and_rows_equal_single_runs(cluster, tmp_path
     assert set(bad["status"]) == {"error"} and bad["message"].str.contains("leaning rider").all()
     good = table[table["params"] == "seed"]
     assert set(good["status"]) == {"finished"}
+    # 2 s of gait leave the bicycle far below the io-phi-rho critical speed: nothing counts as stabilized
+    from bike_pin.analysis import critical_speeds
+
+    np.testing.assert_allclose(good["critical_speed"], critical_speeds("seed")["io-phi-rho"]["v_c"], rtol=1e-12)
+    assert (good["speed_at_switch"] < good["critical_speed"]).all() and not good["stabilized"].any()
     assert len({w for w in good["worker"]}) == 2  # both worker processes ran points
     # each worker built each parameter set's model once, however many points it ran
     builds = cluster.run(lambda dask_worker: dask_worker.plugins[PLUGIN_NAME].builds)

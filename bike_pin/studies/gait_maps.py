@@ -172,8 +172,19 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
              "Each map is a `bike-pin sweep propulsion` over two settings: the gait (Eq. 16-17) runs for 12 s, "
              "then the io-phi-rho controller (Sec. 4.3) tries to stabilize the bicycle until t = 20 s. Colour: "
              "forward speed at the switch; grey: the run ended before the switch; outlined: the runs that end "
-             f"upright (|phi_r|, |rho| < 0.01 rad over the last 2 s) at constant speed, i.e. propelled to a speed "
-             "where the bicycle can be stabilized. Every other setting is the scenario's default.", ""]
+             f"upright (|phi_r|, |rho| < 0.01 rad over the last 2 s) at constant speed after switching above the "
+             f"io-phi-rho critical speed v_c = {t_af['critical_speed'].dropna().iloc[0]:.4f} m/s, i.e. propelled "
+             "to a speed where the bicycle can be stabilized running straight. Every other setting is the "
+             "scenario's default.", ""]
+    below = t_af[(t_af["status"] == "finished") & t_af["upright_at_end"] & t_af["steady_at_end"]
+                 & ~t_af["stabilized"]]
+    if len(below):
+        r = below.loc[below["final_steer"].abs().idxmax()]
+        lines += [f"{len(below)} runs of the amplitude x frequency map switch below v_c and still end upright at "
+                  f"constant speed, but not running straight: the io-phi-rho controller holds the roll and the "
+                  f"lean at zero while the steer, the unstable zero dynamics below v_c, settles on a large angle "
+                  f"(e.g. {_gait(r)}: {r['speed_at_switch']:.3f} m/s at the switch, final steer "
+                  f"{r['final_steer']:.3f} rad, a tight steady turn). They are not outlined.", ""]
     if resolution < 20:
         lines += [f"*Low resolution ({resolution} x {resolution}): the full maps are "
                   "`bike-pin gait-maps --out docs --resolution 20` (400 points per map).*", ""]
@@ -280,6 +291,10 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
     lines += ["## A real bicycle with a leaning rider", ""]
     if real_params:
         t_r, t_rl = tables["real_amplitude_frequency"], tables["real_amplitude_frequency_limited"]
+        vc = t_r["critical_speed"].dropna()
+        lines.append(f"Its io-phi-rho critical speed: "
+                     + (f"v_c = {vc.iloc[0]:.4f} m/s." if len(vc) else "none found (see the statuses)."))
+        lines.append("")
         for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl)):
             b = _best(t)
             if b is None:

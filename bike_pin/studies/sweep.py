@@ -265,13 +265,26 @@ def make_points(scenario: str, psets: Sequence[ParamSet], variations: Sequence[d
                 fixed: Optional[Mapping] = None) -> List[Point]:
     """The product of parameter sets and setting variations, with the ``fixed`` settings."""
     options = scenario_options(scenario)
-    fixed = {k: v for k, v in (fixed or {}).items() if v is not None}
-    for k, v in fixed.items():
-        _check_value(_lookup(options, k, scenario), v)
+    checked: Dict[tuple, object] = {}
+
+    def norm(name, v):
+        # one type per option, so that 1 and 1.0 are the same point (and the same key)
+        k = (name, type(v).__name__, repr(v))
+        if k not in checked:
+            opt = _lookup(options, name, scenario)
+            kind = getattr(opt, "kind", "float")
+            if kind == "float" and isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
+                v = _clean(float(v))
+            elif kind == "bool" and isinstance(v, (bool, np.bool_)):
+                v = bool(v)
+            checked[k] = _check_value(opt, v)
+        return checked[k]
+
+    fixed = {k: norm(k, v) for k, v in (fixed or {}).items() if v is not None}
     pts, seen = [], set()
     for ps in psets:
         for var in variations:
-            explicit = {**fixed, **var}
+            explicit = {**fixed, **{k: norm(k, v) for k, v in var.items()}}
             full = {n: explicit.get(n, option_default(o, scenario)) for n, o in options.items()}
             key = point_key(scenario, ps, full)
             if key in seen:
@@ -303,14 +316,28 @@ class ModelCache(WorkerPlugin):
 
     def __init__(self):
         self.models: Dict[str, object] = {}
+        self.critical: Dict[str, Optional[float]] = {}
         self.builds = 0
 
     def setup(self, worker=None):  # distributed.WorkerPlugin protocol
         self.models = {}
+        self.critical = {}
         self.builds = 0
 
     def teardown(self, worker=None):
         self.models = {}
+        self.critical = {}
+
+    def critical_speed(self, pset: ParamSet) -> Optional[float]:
+        """Critical speed of the io-phi-rho loop [m/s] (None without a rider or a crossing), once per set."""
+        if pset.key not in self.critical:
+            from ..analysis import critical_speeds
+
+            try:
+                self.critical[pset.key] = critical_speeds(self.model(pset).params)["io-phi-rho"]["v_c"]
+            except ValueError:
+                self.critical[pset.key] = None
+        return self.critical[pset.key]
 
     def model(self, pset: ParamSet):
         m = self.models.get(pset.key)
@@ -352,10 +379,15 @@ def run_point(point: Point, cache: Optional[ModelCache] = None) -> dict:
                             "wall_s": time.perf_counter() - wall0})
     if res.status == "interrupted":
         raise PointInterrupted(f"point {point.key} interrupted at t = {res.t[-1]:.3g} s")
-    return _row(point, _outcome(model, res, summary, point, time.perf_counter() - wall0))
+    v_c = cache.critical_speed(point.pset) if "speed_at_switch" in summary else None
+    return _row(point, _outcome(model, res, summary, point, time.perf_counter() - wall0, v_c))
 
 
-def _outcome(model, res, s, point, wall) -> dict:
+def _outcome(model, res, s, point, wall, v_c=None) -> dict:
+    """The row's results.  ``stabilized``: finished, upright and at constant speed at the end and, for
+    scenarios that switch to the io-phi-rho controller, switched above its critical speed ``v_c`` [m/s]
+    (below it the straight-running zero dynamics are unstable: such a run may still end upright, in a
+    steady turn on a large steer angle)."""
     t = res.t
     V = -model.params.rear_wheel.radius * res.speed("psi_r")
     last = t >= t[-1] - END_WINDOW
@@ -392,8 +424,11 @@ def _outcome(model, res, s, point, wall) -> dict:
         "steer_saturation_fraction": float(sat.get("steer", {}).get("fraction", math.nan)),
         "lean_saturation_fraction": float(sat.get("lean", {}).get("fraction", math.nan)),
         "upright_at_end": upright, "steady_at_end": steady,
+        "final_steer": float(res.coord("delta")[-1]),
+        "critical_speed": math.nan if v_c is None else float(v_c),
         "stabilized": bool(res.status == "finished" and upright and steady
-                           and ("speed_at_switch" not in s or sw is not None)),
+                           and ("speed_at_switch" not in s
+                                or (sw is not None and (v_c is None or sw > v_c)))),
         "rhs_evaluations": int(res.rhs_evaluations),
         "wall_s": float(wall),
     }
@@ -406,7 +441,7 @@ RESULT_COLUMNS = {
     "final_speed": float, "max_abs_phi_r": float, "max_abs_rho": float, "max_abs_delta": float, "max_abs_delta_gait": float,
     "peak_tau_delta": float, "peak_tau_rho": float, "rms_tau_delta_gait": float, "rms_tau_rho_gait": float,
     "work_inputs": float, "energy_balance_error": float, "steer_saturation_fraction": float,
-    "lean_saturation_fraction": float, "upright_at_end": bool, "steady_at_end": bool, "stabilized": bool,
+    "lean_saturation_fraction": float, "final_steer": float, "critical_speed": float, "upright_at_end": bool, "steady_at_end": bool, "stabilized": bool,
     "rhs_evaluations": int, "wall_s": float, "worker": str,
 }
 
