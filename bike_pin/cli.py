@@ -232,6 +232,39 @@ def cmd_reproduce(args) -> int:
     return reproduce(args.out, quiet=args.quiet, readme=args.readme)
 
 
+def _uses_backend(cmd):
+    """Run ``cmd(args)`` with ``--backend`` as the default backend of every model it builds."""
+    import functools
+    import os
+
+    from .model import BACKEND_ENV
+
+    @functools.wraps(cmd)
+    def run(args):
+        backend = getattr(args, "backend", None)
+        if backend is None:
+            return cmd(args)
+        old = os.environ.get(BACKEND_ENV)
+        os.environ[BACKEND_ENV] = backend
+        try:
+            return cmd(args)
+        finally:
+            if old is None:
+                os.environ.pop(BACKEND_ENV, None)
+            else:
+                os.environ[BACKEND_ENV] = old
+
+    return run
+
+
+def _backend_arg(sp) -> None:
+    from .model import BACKENDS
+
+    sp.add_argument("--backend", choices=BACKENDS, default=None,
+                    help="dynamics backend (default: compiled where it can be built, else numpy; "
+                         "or $BIKE_PIN_BACKEND)")
+
+
 # ---------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -248,7 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     params_arg(sp)
     sp.add_argument("--speed", type=_finite_float, default=0.0, help="forward speed [m/s]")
     sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    sp.set_defaults(func=cmd_linearize)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_linearize))
 
     sp = sub.add_parser("stability", help="eigenvalues against speed and stable intervals")
     params_arg(sp)
@@ -257,7 +291,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="open | io-phi-rho | io-phi-delta | io-rho | pole-placement")
     sp.add_argument("--plot", help="write a PNG of real/imaginary parts against speed")
     sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_stability)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_stability))
 
     sp = sub.add_parser("simulate", help="run a scenario (free, propulsion, circle, lane-change)")
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change")
@@ -271,7 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.add_argument("--strict", action="store_true", help="exit 1 unless the run finished")
-    sp.set_defaults(func=cmd_simulate)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_simulate))
 
     sp = sub.add_parser("urdf", help="print or write the URDF of a parameter set")
     params_arg(sp)
@@ -288,24 +324,28 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--timeout", type=_finite_float, default=60.0,
                     help="without --wait: stop if no browser connects within this time [s] (default: %(default)s)")
     sp.add_argument("--open", action="store_true", help="open the URL in a web browser")
-    sp.set_defaults(func=cmd_view)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_view))
 
     sp = sub.add_parser("demo", help="the main job: propulsion from rest, figure, saved run, replay")
     sp.add_argument("--out", default="out/demo", help="output directory")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_demo)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_demo))
 
     sp = sub.add_parser("sensitivity", help="propulsion outcome, one gait setting varied at a time")
     params_arg(sp)
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_sensitivity)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_sensitivity))
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")
     sp.add_argument("--readme", help="also refresh the validation table of this README")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_reproduce)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_reproduce))
     return p
 
 

@@ -14,6 +14,13 @@ acceleration-level constraints ``A c = -A_dot q_dot`` with ``c_d = 0``
 ``S^T`` placing ``(tau_delta, tau_rho)`` on the ``delta``, ``rho`` rows.
 Pinocchio supplies ``M`` (CRBA), ``C q_dot + g`` (RNEA with zero
 acceleration) and ``g`` (generalized gravity).
+
+Backends: the functions here are the readable reference (numpy glue over
+Pinocchio's Python bindings).  A model built with the compiled backend
+(``model.compiled``, see :mod:`bike_pin.compiled`) evaluates the same math
+in generated C: :func:`reduced_terms`, :func:`energy`,
+:func:`projected_state` and :func:`rhs_jacobian` dispatch to it, so the
+layers above never branch on the backend.
 """
 from __future__ import annotations
 
@@ -147,7 +154,30 @@ def _check_state(model: BicycleModel, q, v, tau=None):
 
 
 def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.ndarray) -> ReducedTerms:
-    """Evaluate ``M~, C~ + N~, B~`` of Eq. 9 at an admissible ``q`` and speeds ``v``.
+    """Evaluate Eq. 9 at an admissible ``q`` and speeds ``v`` (with the model's backend).
+
+    Returns
+    -------
+    ReducedTerms or bike_pin.compiled.CompiledTerms
+        Both give ``qdot``, ``affine()`` and ``accelerations(tau)``; the
+        compiled terms compute the other attributes on first access with
+        :func:`numpy_reduced_terms`.  Also stored in ``data.terms``.
+
+    Raises
+    ------
+    SingularConstraintError
+        If ``A_k(q)`` is singular.
+    """
+    if model.compiled is None:
+        return numpy_reduced_terms(model, data, q, v)
+    q, v, _ = _check_state(model, q, v)
+    terms = model.compiled.reduced_terms(model, q, v)
+    data.terms = terms
+    return terms
+
+
+def numpy_reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.ndarray) -> ReducedTerms:
+    """Evaluate ``M~, C~ + N~, B~`` of Eq. 9 at an admissible ``q`` and speeds ``v`` (numpy path).
 
     Works in Pinocchio's joint order throughout (one permutation in, one
     out) and factorizes ``A_k`` once for ``Gamma`` and the drift correction.
@@ -265,9 +295,87 @@ def kkt_forward_dynamics(model: BicycleModel, data: BicycleData, q: np.ndarray, 
 
 def energy(model: BicycleModel, data: BicycleData, q: np.ndarray, qdot: np.ndarray) -> float:
     """Total mechanical energy ``T + V`` [J], potential zero at ``z = 0``."""
+    if model.compiled is not None:
+        return model.compiled.energy(q, qdot)
     pm, pd = model.pin_model, data.pin_data
     qp = model.to_pin(np.asarray(q, float))
     vp = model.to_pin(np.asarray(qdot, float))
     T = pin.computeKineticEnergy(pm, pd, qp, vp)
     V = pin.computePotentialEnergy(pm, pd, qp)
     return float(T + V)
+
+
+def projected_state(model: BicycleModel, data: BicycleData, y: np.ndarray, tol: float):
+    """The integrator's state evaluation: project ``q = y[:nq]``, then Eq. 9 there.
+
+    Parameters
+    ----------
+    y : ndarray, shape (>= nq + n_speeds,)
+        ``(q, v, ...)`` as integrated (``q`` slightly off the constraints).
+    tol : float
+        Newton tolerance of the projection [m, -].
+
+    Returns
+    -------
+    q : ndarray, shape (nq,)
+        Admissible configuration.
+    v : ndarray, shape (n_speeds,)
+    terms : ReducedTerms or CompiledTerms
+    correction : float
+        ``max |q - y[:nq]|`` [m, rad].
+    """
+    if model.compiled is not None:
+        return model.compiled.state(model, y, tol)
+    from .kinematics import project_configuration
+
+    q_in = y[: model.nq]
+    q = project_configuration(model, data, q_in, tol=tol)
+    v = y[model.nq:model.nq + model.n_speeds]
+    terms = numpy_reduced_terms(model, data, q, v)
+    return q, v, terms, float(np.max(np.abs(q - q_in)))
+
+
+#: Relative step of the finite-difference Jacobian (central differences: error ~ h^2 + eps/h).
+JACOBIAN_FD_STEP = 1e-6
+
+
+def rhs_jacobian(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                 method: str = None) -> np.ndarray:
+    """Jacobian of ``(q_dot, v_dot) = (Gamma(q) v, E + F tau)`` w.r.t. ``(q, v, tau)``.
+
+    Parameters
+    ----------
+    method : {"exact", "finite-difference"}, optional
+        ``"exact"`` (compiled backend only: derivatives of the generated
+        expressions); ``"finite-difference"``: central differences of
+        :func:`reduced_terms` (``q`` is not re-projected: the Jacobian of the
+        formula, as the exact one).  Default: exact where available.
+
+    Returns
+    -------
+    ndarray, shape (nq + n_speeds, nq + n_speeds + n_tau)
+    """
+    q, v, tau = _check_state(model, q, v, tau)
+    if method is None:
+        method = "exact" if model.compiled is not None else "finite-difference"
+    if method == "exact":
+        if model.compiled is None:
+            raise ModelError("the exact Jacobian needs the compiled backend (build_model(..., backend='compiled'))")
+        return model.compiled.jacobian(q, v, tau)
+    if method != "finite-difference":
+        raise ModelError(f"unknown Jacobian method {method!r}; valid: exact, finite-difference")
+    nq, ns = model.nq, model.n_speeds
+    x = np.concatenate([q, v, tau])
+
+    def f(x):
+        t = reduced_terms(model, data, x[:nq], x[nq:nq + ns])
+        return np.concatenate([t.qdot, t.accelerations(x[nq + ns:])])
+
+    J = np.empty((nq + ns, x.size))
+    for j in range(x.size):
+        h = JACOBIAN_FD_STEP * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (f(xp) - f(xm)) / (2 * h)
+    return J

@@ -202,6 +202,9 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
         raise ModelError(f"q must have shape ({model.nq},), got {q.shape}")
     if not np.all(np.isfinite(q)):
         raise ModelError("q must be finite")
+    if model.compiled is not None:
+        # the same Newton iteration, in generated C (bike_pin.compiled)
+        return model.compiled.project(model, q, tol, max_iter, polish)
     dep = np.array([model.idx[n] for n in DEPENDENT_CONFIG])
     tol = residual_tolerance(model, q, tol)
     r = holonomic_residual(model, data, q)

@@ -5,8 +5,9 @@ workspace is :class:`BicycleData`, made by :meth:`BicycleModel.create_data`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Dict, Tuple
+import os
+from dataclasses import dataclass, field, replace
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 import pinocchio as pin
@@ -21,6 +22,12 @@ Q_NAMES_RIDER = ("x_r", "y_r", "theta_r", "phi_r", "psi_r", "gamma", "delta", "r
 V_NAMES_RIDER = ("phi_r", "psi_r", "delta", "rho")
 #: Actuated coordinates (tau_delta, tau_rho).
 TAU_NAMES_RIDER = ("delta", "rho")
+
+
+#: Backends of :func:`build_model`; ``None`` picks compiled where it can be built.
+BACKENDS = ("compiled", "numpy")
+#: Environment variable: the default backend when ``build_model`` gets none.
+BACKEND_ENV = "BIKE_PIN_BACKEND"
 
 
 class ModelError(ValueError):
@@ -63,6 +70,10 @@ class BicycleModel:
     roll_cols : tuple
         Pinocchio indices ``(x, y, theta, psi)`` of the rear and the front
         wheel, for the closed-form rolling constraints.
+    compiled : bike_pin.compiled.CompiledBackend or None
+        The compiled dynamics of this model, or None for the numpy backend.
+        :mod:`bike_pin.dynamics` and :mod:`bike_pin.kinematics` dispatch on
+        it; nothing above them does.
     """
 
     params: BicycleParams
@@ -83,6 +94,12 @@ class BicycleModel:
     tau_pin: np.ndarray
     crba_symmetric: bool
     roll_cols: tuple
+    compiled: Optional[object] = None
+
+    @property
+    def backend(self) -> str:
+        """``"compiled"`` or ``"numpy"``."""
+        return "numpy" if self.compiled is None else "compiled"
 
     @property
     def nq(self) -> int:
@@ -112,7 +129,8 @@ class BicycleModel:
         return BicycleData(self)
 
     def __repr__(self) -> str:
-        return f"BicycleModel(params={self.params.name!r}, nq={self.nq}, n_speeds={self.n_speeds})"
+        return (f"BicycleModel(params={self.params.name!r}, nq={self.nq}, n_speeds={self.n_speeds}, "
+                f"backend={self.backend!r})")
 
 
 class BicycleData:
@@ -136,7 +154,7 @@ class BicycleData:
         self.terms = None
 
 
-def build_model(params) -> BicycleModel:
+def build_model(params, backend: Optional[str] = None) -> BicycleModel:
     """Build the model from parameters, a preset name or a TOML path.
 
     Parameters
@@ -144,11 +162,33 @@ def build_model(params) -> BicycleModel:
     params : BicycleParams or str
         A parameter set, a preset name (``"seed"``, ``"meijaard2007"``) or
         the path of a TOML parameter file.
+    backend : {"compiled", "numpy"}, optional
+        How the dynamics are evaluated (see :mod:`bike_pin.compiled`).
+        ``"compiled"`` builds (once, cached) and loads generated C code and
+        raises :class:`~bike_pin.compiled.BuildError` if that fails;
+        ``"numpy"`` is the readable reference path.  ``None`` (default):
+        ``$BIKE_PIN_BACKEND`` if set, else compiled where it can be built and
+        numpy with one warning otherwise.
 
     Returns
     -------
     BicycleModel
     """
+    if backend is None:
+        backend = os.environ.get(BACKEND_ENV) or None
+    if backend is not None and backend not in BACKENDS:
+        raise ModelError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    model = _build_numpy_model(params)
+    if backend == "numpy":
+        return model
+    from .compiled import load_backend
+
+    compiled = load_backend(model, _build_numpy_model, required=backend == "compiled")
+    return model if compiled is None else replace(model, compiled=compiled)
+
+
+def _build_numpy_model(params) -> BicycleModel:
+    """The model without a compiled backend."""
     params = resolve_params(params)
     text = urdf_string(params)
     pm = pin.buildModelFromXML(text)

@@ -26,7 +26,7 @@ import numpy as np
 from scipy import integrate
 from scipy.optimize import brentq
 
-from .dynamics import energy, reduced_terms
+from .dynamics import energy, projected_state, reduced_terms, rhs_jacobian
 from .kinematics import holonomic_residual, project_configuration
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
@@ -226,37 +226,70 @@ def atomic_write(path, writer: Callable) -> None:
 
 
 class _Rhs:
-    """The ODE right-hand side with projection, counting its evaluations."""
+    """The ODE right-hand side with projection, counting its evaluations.
+
+    The state is ``y = (q, v, W)`` (``W``: the inputs' work).  One call of
+    :func:`~bike_pin.dynamics.projected_state` projects ``q`` and evaluates
+    Eq. 9 (a single C call with the compiled backend).
+    """
 
     def __init__(self, model: BicycleModel, law):
         self.model = model
         self.data = model.create_data()
         self.law = law
         self.nfev = 0
+        self.njev = 0
         self.max_correction = 0.0
-        n = model.nq
-        self.n = n
+        self.n = model.nq
+        self.ny = model.nq + model.n_speeds
+        self.zero_tau = np.zeros(model.n_tau)
 
     def project(self, y):
         q = y[: self.n]
         # returns at once (one residual evaluation) when q is already admissible
         qp = project_configuration(self.model, self.data, q, tol=PROJECTION_TOL)
         self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
-        return qp, y[self.n:self.n + self.model.n_speeds]
+        return qp, y[self.n:self.ny]
 
     def state(self, t, y):
-        m = self.model
-        q, v = self.project(y)
-        terms = reduced_terms(m, self.data, q, v)
-        tau = np.zeros(m.n_tau) if self.law is None else np.asarray(self.law(t, q, v, terms), dtype=float)
+        q, v, terms, corr = projected_state(self.model, self.data, y, PROJECTION_TOL)
+        if corr > self.max_correction:
+            self.max_correction = corr
+        tau = self.zero_tau if self.law is None else np.asarray(self.law(t, q, v, terms), dtype=float)
         return q, v, terms, tau
 
     def __call__(self, t, y):
         self.nfev += 1
         _, _, terms, tau = self.state(t, y)
+        n, ny = self.n, self.ny
+        out = np.empty(ny + 1)
+        out[:n] = terms.qdot
+        out[n:ny] = terms.accelerations(tau)
         # last state: the work of the inputs, W_dot = tau . q_dot of the actuated coordinates
-        power = tau @ terms.qdot[self.model.idx_tau]
-        return np.concatenate([terms.qdot, terms.accelerations(tau), [power]])
+        out[ny] = tau @ terms.qdot[self.model.idx_tau]
+        return out
+
+    def jac(self, t, y):
+        """``d y_dot / d y`` for the implicit integrators (Radau, BDF, LSODA).
+
+        The Jacobian of Eq. 9 at the projected state with the input held at
+        its current value (exact with the compiled backend, finite
+        differences of the formula with the numpy one); the law's feedback
+        and the projection are left out: the integrators' Newton iterations
+        need a good Jacobian, not an exact one.
+        """
+        self.njev += 1
+        q, v, _, tau = self.state(t, y)
+        ny = self.ny
+        J = rhs_jacobian(self.model, self.data, q, v, tau)
+        full = np.zeros((ny + 1, ny + 1))
+        full[:ny, :ny] = J[:, :ny]
+        full[ny, :ny] = tau @ J[self.model.idx_tau, :ny]
+        return full
+
+
+#: Integrators that use a Jacobian of the right-hand side.
+IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
 
 
 def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float = None, *,
@@ -344,7 +377,8 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                 q, v = rhs.project(yy)
                 return np.array([e.fun(t, q, v) for e in evs])
 
-            solver = METHODS[method](rhs, t0, y, seg.t_end, rtol=rtol, atol=atol, max_step=max_step)
+            extra = {"jac": rhs.jac} if method in IMPLICIT_METHODS else {}
+            solver = METHODS[method](rhs, t0, y, seg.t_end, rtol=rtol, atol=atol, max_step=max_step, **extra)
             g_old = gvals(t0, y)
             if np.any(g_old <= 0):
                 k = int(np.argmax(g_old <= 0))
@@ -435,10 +469,28 @@ def _collect(model: BicycleModel, ts, ys, laws) -> dict:
         terms = reduced_terms(model, data, q, v)
         tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
         out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau
-        out["nh"][i] = float(np.max(np.abs((terms.A @ terms.qdot)[5:])))
         out["hol"][i] = float(np.max(np.abs(holonomic_residual(model, data, q))))
         out["energy"][i] = energy(model, data, q, terms.qdot)
+    out["nh"] = _rolling_residual(model, out["q"], out["qdot"])
     return out
+
+
+def _rolling_residual(model: BicycleModel, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+    """``max |A_nh(q) q_dot|`` per sample, shape (N,): rows 5-8 of A in their closed form.
+
+    The contact-point velocities ``x_dot + R psi_dot cos(theta)``, ``y_dot + R psi_dot sin(theta)``
+    of both wheels (the rows of :func:`bike_pin.nullspace.constraint_matrix`; a test checks them
+    against the wheel-Jacobian construction), for all samples at once.
+    """
+    i = model.idx
+    p = model.params
+    res = []
+    for s, R in (("r", p.rear_wheel.radius), ("f", p.front_wheel.radius)):
+        th = q[:, i["theta_" + s]]
+        psi_dot = qdot[:, i["psi_" + s]]
+        res.append(np.abs(qdot[:, i["x_" + s]] + R * np.cos(th) * psi_dot))
+        res.append(np.abs(qdot[:, i["y_" + s]] + R * np.sin(th) * psi_dot))
+    return np.max(np.array(res), axis=0) if len(q) else np.zeros(0)
 
 
 def forward_speed(result: SimulationResult, radius: float) -> np.ndarray:

@@ -1,0 +1,301 @@
+"""The compiled backend of one model: the loaded extension, its parameter vector, the call wrappers.
+
+:class:`CompiledBackend` is what :func:`bike_pin.model.build_model` attaches
+to a model (``model.compiled``); :mod:`bike_pin.dynamics` and
+:mod:`bike_pin.kinematics` dispatch to it, so nothing above them knows
+which backend runs.  :func:`casadi_functions` gives the same expressions as
+CasADi ``Function`` objects for optimizers.
+"""
+from __future__ import annotations
+
+import importlib.machinery
+import importlib.util
+import json
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, Optional
+
+import numpy as np
+
+from . import build as _build
+from .spec import ModelSpec, UnsupportedModelError, model_spec
+
+#: Extension modules loaded in this process, by file path (a module is loaded once).
+_MODULES: Dict[str, object] = {}
+#: Messages already warned about (the fallback warning is given once per process).
+_WARNED: set = set()
+
+
+class CompiledBackendWarning(UserWarning):
+    """The compiled backend could not be built; the numpy backend is used."""
+
+
+def _load_extension(directory: Path, info: dict):
+    path = str(directory / info["extension"])
+    mod = _MODULES.get(path)
+    if mod is None:
+        loader = importlib.machinery.ExtensionFileLoader(info["module"], path)
+        spec = importlib.util.spec_from_file_location(info["module"], path, loader=loader)
+        mod = importlib.util.module_from_spec(spec)
+        loader.exec_module(mod)
+        _MODULES[path] = mod
+    return mod
+
+
+class CompiledTerms:
+    """Reduced dynamics at ``(q, v)`` from the compiled backend.
+
+    Carries what the integrator and the controllers use -- ``q, v, qdot``
+    and ``(E, F)`` with ``v_dot = E + F tau`` -- and computes every other
+    attribute of :class:`bike_pin.dynamics.ReducedTerms` (``M_tilde``,
+    ``A``, ``Gamma``, ...) on first access with the numpy path at the same
+    state (exact, slower; not on the hot path).
+    """
+
+    __slots__ = ("model", "q", "v", "qdot", "E", "F", "_reference")
+
+    def __init__(self, model, q, v, qdot, E, F):
+        self.model, self.q, self.v, self.qdot, self.E, self.F = model, q, v, qdot, E, F
+        self._reference = None
+
+    def affine(self):
+        """``(E, F)``, shapes (n_speeds,), (n_speeds, n_tau)."""
+        return self.E, self.F
+
+    def accelerations(self, tau: np.ndarray) -> np.ndarray:
+        """``v_dot = E + F tau``, shape (n_speeds,)."""
+        return self.E + self.F @ tau
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if self._reference is None:
+            from ..dynamics import numpy_reduced_terms
+
+            self._reference = numpy_reduced_terms(self.model, self.model.create_data(), self.q, self.v)
+        return getattr(self._reference, name)
+
+
+class CompiledBackend:
+    """Compiled evaluation of one model's dynamics (one parameter set).
+
+    Attributes
+    ----------
+    directory : pathlib.Path
+        The model build (extension module, ``.casadi`` files, ``build.json``).
+    p : ndarray, shape (n_p,)
+        The parameter vector of this bicycle (see :mod:`bike_pin.compiled.spec`).
+    info : dict
+        The build record (timings, key, generator statistics).
+    """
+
+    name = "compiled"
+
+    def __init__(self, model, spec: ModelSpec, directory: Path, info: dict):
+        from ..kinematics import HOLONOMIC_TOL, residual_tolerance
+        from ..nullspace import SINGULAR_INVERSE
+
+        self.directory = directory
+        self.info = info
+        self.spec = spec
+        self.p = np.ascontiguousarray(spec.p, dtype=float)
+        self.ext = _load_extension(directory, info)
+        nq, ns, nt = model.nq, model.n_speeds, model.n_tau
+        if (self.ext.nq, self.ext.ns, self.ext.nt) != (nq, ns, nt):
+            raise _build.BuildError("compiled extension does not match the model's dimensions")
+        self.nq, self.ns, self.nt = nq, ns, nt
+        # the projection's tolerance grows like residual_tolerance (affine in the distance)
+        q0 = np.zeros(nq)
+        q1 = q0.copy()
+        q1[model.idx["x_r"]] = 1000.0
+        self.tol_per_m = (residual_tolerance(model, q1, HOLONOMIC_TOL)
+                          - residual_tolerance(model, q0, HOLONOMIC_TOL)) / 1000.0
+        self.ext.set_constants(float(self.tol_per_m), float(SINGULAR_INVERSE))
+        self._ny = nq + ns
+        self._state_len = 2 * self._ny + ns * nt + 1
+        self._functions = None
+
+    # -- hot path ------------------------------------------------------------------
+    def _views(self, model, out, q_at, qdot_at):
+        ns, nt = self.ns, self.nt
+        e0 = qdot_at + self.nq
+        return (out[qdot_at:e0], out[e0:e0 + ns], out[e0 + ns:e0 + ns + ns * nt].reshape(nt, ns).T)
+
+    def state(self, model, y: np.ndarray, tol: float):
+        """Project ``q = y[:nq]`` and evaluate ``(qdot, E, F)`` there: one C call.
+
+        Returns
+        -------
+        q, v : ndarray
+            Projected configuration and the speeds ``y[nq:nq+ns]``.
+        terms : CompiledTerms
+        correction : float
+            ``max |q - y[:nq]|`` [m, rad].
+        """
+        out = np.empty(self._state_len)
+        status = self.ext.state(y, self.p, tol, out)
+        if status:
+            self._raise(model, status, out[-1], out[: self.nq])
+        nq, ny = self.nq, self._ny
+        q, v = out[:nq], out[nq:ny]
+        qdot, E, F = self._views(model, out, 0, ny)
+        return q, v, CompiledTerms(model, q, v, qdot, E, F), float(out[-1])
+
+    def reduced_terms(self, model, q: np.ndarray, v: np.ndarray) -> CompiledTerms:
+        q = np.ascontiguousarray(q, dtype=float)
+        v = np.ascontiguousarray(v, dtype=float)
+        out = np.empty(self._ny + self.ns * self.nt + 1)
+        status = self.ext.step(q, v, self.p, out)
+        if status:
+            self._raise(model, status, out[-1], q)
+        qdot, E, F = self._views(model, out, 0, 0)
+        return CompiledTerms(model, q, v, qdot, E, F)
+
+    def project(self, model, q: np.ndarray, tol: float, max_iter: int, polish: bool) -> np.ndarray:
+        out = np.empty(self.nq + 1)
+        status = self.ext.project(np.ascontiguousarray(q, dtype=float), self.p, float(tol), int(max_iter),
+                                  bool(polish), out)
+        if status:
+            self._raise(model, 1, out[-1], out[: self.nq], tol=tol)
+        return out[: self.nq]
+
+    def _raise(self, model, status, diag, q, tol=None):
+        from ..kinematics import ConfigurationError, HOLONOMIC_TOL, residual_tolerance
+        from ..model import ModelError
+        from ..nullspace import SingularConstraintError
+
+        if status == 1:
+            lim = residual_tolerance(model, q, HOLONOMIC_TOL if tol is None else tol)
+            raise ConfigurationError(
+                "no admissible configuration found: holonomic residual "
+                f"{diag:.3e} > {lim:.1e} after Newton's method (phi_r={q[model.idx['phi_r']]:.4g}, "
+                f"delta={q[model.idx['delta']]:.4g}); the requested roll/steer may be out of reach")
+        if status == 2:
+            raise SingularConstraintError(
+                f"A_k is singular (|A_k^-1 [A_d | I]| = {diag:.3e}): the speeds {model.v_names} do not "
+                "parametrize the admissible motions at this configuration")
+        raise ModelError("reduced mass matrix is not positive definite (non-finite accelerations)")
+
+    # -- other evaluations -----------------------------------------------------------
+    def energy(self, q: np.ndarray, qdot: np.ndarray) -> float:
+        return self.ext.energy(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qdot, dtype=float),
+                               self.p)
+
+    def holonomic(self, q: np.ndarray):
+        """``(f(q), d f / d q_dep)``, shapes (5,), (5, 5) (translation-invariant evaluation)."""
+        out = np.empty(30)
+        self.ext.hol(np.ascontiguousarray(q, dtype=float), self.p, out)
+        return out[:5], out[5:].reshape(5, 5).T
+
+    def rhs(self, q, v, tau) -> np.ndarray:
+        """``(qdot, vdot)`` stacked, shape (nq + ns,), at ``(q, v, tau)`` (no projection)."""
+        out = np.empty(self._ny)
+        self.ext.rhs(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float),
+                     np.ascontiguousarray(tau, dtype=float), self.p, out)
+        return out
+
+    def jacobian(self, q, v, tau) -> np.ndarray:
+        """Exact ``d(qdot, vdot)/d(q, v, tau)``, shape (nq + ns, nq + ns + nt)."""
+        out = np.empty((self._ny, self._ny + self.nt))
+        self.ext.jac(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float),
+                     np.ascontiguousarray(tau, dtype=float), self.p, out)
+        return out
+
+    def casadi_functions(self):
+        """The CasADi Functions of this model (see :func:`casadi_functions`), loaded once."""
+        if self._functions is None:
+            self._functions = CasadiFunctions.load(self.directory, self.p)
+        return self._functions
+
+    def __repr__(self) -> str:
+        return f"CompiledBackend({self.directory.name}, n_p={self.p.size})"
+
+
+@dataclass(frozen=True)
+class CasadiFunctions:
+    """The generated expressions as ``casadi.Function`` objects, parameters bound.
+
+    Every function is a pure function of the state (the bicycle's parameter
+    vector ``p`` is embedded as a constant); ``q`` is in the seed order of
+    ``model.q_names``, ``v`` in ``model.v_names``, ``tau`` in ``model.tau_names``.
+
+    Attributes
+    ----------
+    rhs : casadi.Function
+        ``rhs(q[nq], v[ns], tau[nt]) -> (qdot[nq], vdot[ns])``: Eq. 9 with
+        ``q_dot = Gamma(q) v``.
+    ef : casadi.Function
+        ``ef(q, v) -> (qdot[nq], E[ns], F[ns x nt])``, ``v_dot = E + F tau``.
+    holonomic : casadi.Function
+        ``holonomic(q) -> (r[5], J_dep[5 x 5])``: the holonomic residual
+        ``f(q)`` and its Jacobian w.r.t. the dependent coordinates
+        ``(gamma, x_f, y_f, theta_f, phi_f)`` (the Newton projection's unknowns).
+    energy : casadi.Function
+        ``energy(q[nq], qdot[nq]) -> E`` [J], ``T + V``.
+    jac_rhs : casadi.Function
+        ``jac_rhs(q, v, tau) -> J[(nq+ns) x (nq+ns+nt)]``, exact
+        ``d(qdot, vdot)/d(q, v, tau)`` (sparse).
+    terms : casadi.Function
+        ``terms(q, v) -> (qdot, M_tilde[ns x ns], bias_tilde[ns], B_tilde[ns x nt])``
+        (Eq. 9's reduced mass matrix, ``C~ + N~`` and ``B~``).
+    parametric : dict of casadi.Function
+        The same functions with the parameter vector ``p`` as their last input.
+    p : ndarray
+        This bicycle's parameter vector.
+    """
+
+    rhs: object
+    ef: object
+    holonomic: object
+    energy: object
+    jac_rhs: object
+    terms: object
+    parametric: dict
+    p: np.ndarray
+
+    @classmethod
+    def load(cls, directory: Path, p: np.ndarray) -> "CasadiFunctions":
+        import casadi as ca
+
+        raw = {name: ca.Function.load(str(directory / f"bp_{file}.casadi"))
+               for name, file in (("rhs", "rhs"), ("ef", "ef"), ("holonomic", "hol"), ("energy", "energy"),
+                                  ("jac_rhs", "jac"), ("terms", "terms"))}
+        bound = {}
+        pd = ca.DM(np.asarray(p, float))
+        for name, f in raw.items():
+            ins = [ca.MX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(f.n_in() - 1)]
+            outs = f(*ins, pd)
+            outs = list(outs) if isinstance(outs, (tuple, list)) else [outs]
+            bound[name] = ca.Function(name, ins, outs, [f.name_in(i) for i in range(f.n_in() - 1)],
+                                      [f.name_out(i) for i in range(f.n_out())])
+        return cls(parametric=raw, p=np.asarray(p, float).copy(), **bound)
+
+
+def load_backend(model, build_numpy_model, required: bool) -> Optional[CompiledBackend]:
+    """Build (or find in the cache) and load the compiled backend of ``model``.
+
+    Parameters
+    ----------
+    required : bool
+        If True, a failed build raises :class:`~bike_pin.compiled.build.BuildError`;
+        otherwise it warns once (:class:`CompiledBackendWarning`) and returns None.
+    """
+    try:
+        tc = _build.toolchain()
+        spec = model_spec(model, build_numpy_model)
+        directory = _build.model_build(spec, tc)
+        info = json.loads((directory / "build.json").read_text())
+        return CompiledBackend(model, spec, directory, info)
+    except (_build.BuildError, UnsupportedModelError, OSError, ImportError) as exc:
+        if required:
+            if isinstance(exc, _build.BuildError):
+                raise
+            raise _build.BuildError(f"compiled backend unavailable: {exc}") from exc
+        msg = str(exc).splitlines()[0]
+        if msg not in _WARNED:
+            _WARNED.add(msg)
+            warnings.warn(f"bike_pin: compiled backend unavailable ({msg}); using the numpy backend",
+                          CompiledBackendWarning, stacklevel=3)
+        return None

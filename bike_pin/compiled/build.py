@@ -1,0 +1,266 @@
+"""Toolchain discovery, the per-user build cache and the two build steps.
+
+Two builds, both cached under :func:`cache_dir`:
+
+1. the **generator** (``generator.cpp`` compiled against Pinocchio's and
+   CasADi's headers from the ``pin`` and ``casadi`` wheels, linked to the
+   wheel's ``libcasadi``): one per toolchain, a few minutes;
+2. the **model build**: the generator run on a model specification
+   (:mod:`bike_pin.compiled.spec`) writes C and serialized CasADi Functions;
+   the C and ``wrapper.c`` are compiled (in parallel) into a CPython
+   extension.  One per model *structure* (rider or not, zero pattern), about
+   a minute; a new parameter set of the same structure builds nothing.
+
+Each build directory is keyed by a SHA-256 of everything that changes its
+result (sources, specification, ``pin``/``casadi``/Python versions, compiler
+path, version and flags).  A build runs in a private temporary directory
+under an exclusive file lock (``fcntl.flock`` on ``<dir>.lock``) and is
+published by an atomic ``os.rename``: concurrent processes wait for the
+first one and reuse its result, a crash leaves no half-written build.
+"""
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Callable, Dict, List, Optional
+
+#: Environment variable: the cache directory (default ``~/.cache/bike_pin``).
+CACHE_ENV = "BIKE_PIN_CACHE_DIR"
+#: Environment variable: the C++ compiler (default ``$CXX``, else ``c++``).
+CXX_ENV = "BIKE_PIN_CXX"
+#: Macros Pinocchio's variant of joint types needs (more than Boost.MPL's default 20 types).
+PINOCCHIO_DEFINES = ("-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+                     "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12")
+#: Optimization of the generator: it runs once per structure, -O1 halves its compile time.
+GENERATOR_FLAGS = ("-std=c++17", "-O1")
+#: Optimization of the generated code (the hot path).
+GENERATED_FLAGS = ("-O2", "-fPIC", "-fno-math-errno")
+#: Format version of a build directory (bump when the layout changes).
+BUILD_FORMAT = 1
+
+
+class BuildError(OSError):
+    """The compiled backend cannot be built (compiler error, missing headers): an environment error."""
+
+
+class CompilerNotFoundError(BuildError):
+    """No C/C++ compiler: the numpy backend is used."""
+
+
+@dataclass(frozen=True)
+class Toolchain:
+    """Compiler and the header/library locations of the installed wheels."""
+
+    cxx: str
+    cxx_version: str
+    include_dirs: tuple
+    casadi_lib_dir: str
+    python_include: str
+    ext_suffix: str
+    versions: dict
+
+    def fingerprint(self) -> str:
+        """Text that changes whenever a build with this toolchain would."""
+        return json.dumps(dict(cxx=self.cxx, cxx_version=self.cxx_version, versions=self.versions,
+                               ext_suffix=self.ext_suffix, format=BUILD_FORMAT), sort_keys=True)
+
+
+_TOOLCHAINS: Dict[str, Toolchain] = {}
+
+
+def cache_dir() -> Path:
+    """The build cache: ``$BIKE_PIN_CACHE_DIR``, else ``$XDG_CACHE_HOME/bike_pin``, else ``~/.cache/bike_pin``."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "bike_pin"
+
+
+def _find_up(start: str, rel: str) -> Optional[Path]:
+    p = Path(start).resolve()
+    for d in [p, *p.parents]:
+        if (d / rel).exists():
+            return d
+    return None
+
+
+def toolchain() -> Toolchain:
+    """The compiler and the wheel headers, found once per process and compiler name.
+
+    Raises
+    ------
+    CompilerNotFoundError
+        If the compiler named by ``$BIKE_PIN_CXX`` / ``$CXX`` / ``c++`` is missing.
+    BuildError
+        If the Pinocchio, CasADi or Python headers are missing.
+    """
+    name = os.environ.get(CXX_ENV) or os.environ.get("CXX") or "c++"
+    if name in _TOOLCHAINS:
+        return _TOOLCHAINS[name]
+    path = shutil.which(name)
+    if path is None:
+        raise CompilerNotFoundError(f"no C++ compiler {name!r} found (set ${CXX_ENV} or $CXX)")
+    try:
+        out = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise CompilerNotFoundError(f"C++ compiler {path!r} does not run: {exc}") from None
+    if out.returncode != 0:
+        raise CompilerNotFoundError(f"C++ compiler {path!r} does not run: {out.stderr.strip()[:200]}")
+    import casadi
+    import pinocchio
+
+    casadi_dir = Path(casadi.__file__).resolve().parent
+    pin_root = _find_up(pinocchio.__file__, "include/pinocchio/autodiff/casadi.hpp")
+    if pin_root is None:
+        raise BuildError("Pinocchio's C++ headers (pinocchio/autodiff/casadi.hpp) are not installed "
+                         "with the 'pin' package")
+    if not (casadi_dir / "include" / "casadi" / "casadi.hpp").exists():
+        raise BuildError(f"CasADi's C++ headers are missing from {casadi_dir}")
+    py_inc = sysconfig.get_paths()["include"]
+    if not os.path.exists(os.path.join(py_inc, "Python.h")):
+        raise BuildError(f"Python.h not found in {py_inc} (install the Python development headers)")
+    inc = (str(pin_root / "include"), str(casadi_dir / "include"), str(casadi_dir / "include" / "eigen3"))
+    tc = Toolchain(cxx=path, cxx_version=out.stdout.splitlines()[0] if out.stdout else "",
+                   include_dirs=inc, casadi_lib_dir=str(casadi_dir), python_include=py_inc,
+                   ext_suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so",
+                   versions=dict(pin=pinocchio.__version__, casadi=casadi.__version__,
+                                 python=sys.version.split()[0]))
+    _TOOLCHAINS[name] = tc
+    return tc
+
+
+def _source(name: str) -> bytes:
+    return resources.files("bike_pin.compiled").joinpath(name).read_bytes()
+
+
+def _digest(*parts) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(p if isinstance(p, bytes) else str(p).encode())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def _run(cmd: List[str], what: str, cwd=None) -> str:
+    out = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
+    if out.returncode != 0:
+        tail = "\n".join((out.stderr or out.stdout).strip().splitlines()[-20:])
+        raise BuildError(f"{what} failed (exit {out.returncode}): {' '.join(cmd[:3])} ...\n{tail}")
+    return out.stdout
+
+
+def _notice(msg: str) -> None:
+    # a build takes minutes once: say so on stderr rather than appear to hang
+    print(f"bike_pin: {msg}", file=sys.stderr, flush=True)
+
+
+def build_once(final: Path, builder: Callable[[Path], dict]) -> dict:
+    """Run ``builder(tmpdir)`` unless ``final`` exists; publish it atomically; return its ``build.json``.
+
+    Concurrent callers serialize on ``<final>.lock``; the first builds, the
+    others find ``final`` when they get the lock.
+    """
+    info = final / "build.json"
+    if info.exists():
+        return json.loads(info.read_text())
+    final.parent.mkdir(parents=True, exist_ok=True)
+    with open(str(final) + ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if info.exists():
+                return json.loads(info.read_text())
+            tmp = Path(tempfile.mkdtemp(prefix=final.name + ".tmp-", dir=final.parent))
+            try:
+                t0 = time.perf_counter()
+                meta = builder(tmp)
+                meta["build_s"] = time.perf_counter() - t0
+                (tmp / "build.json").write_text(json.dumps(meta, indent=1))
+                if final.exists():  # a stale directory without build.json (interrupted by hand)
+                    shutil.rmtree(final)
+                os.rename(tmp, final)
+            except BaseException:
+                shutil.rmtree(tmp, ignore_errors=True)
+                raise
+            return meta
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def generator_key(tc: Toolchain) -> str:
+    return _digest(_source("generator.cpp"), tc.fingerprint(), GENERATOR_FLAGS, PINOCCHIO_DEFINES)
+
+
+def generator(tc: Toolchain) -> Path:
+    """Path of the compiled generator (built on first use, minutes)."""
+    key = generator_key(tc)
+    final = cache_dir() / f"generator-{key[:20]}"
+
+    def build(tmp: Path) -> dict:
+        _notice(f"building the compiled-dynamics generator (one time, a few minutes) in {final}")
+        src = tmp / "generator.cpp"
+        src.write_bytes(_source("generator.cpp"))
+        cmd = [tc.cxx, *GENERATOR_FLAGS, *PINOCCHIO_DEFINES, *[f"-I{d}" for d in tc.include_dirs],
+               str(src), "-o", str(tmp / "bp_generator"), f"-L{tc.casadi_lib_dir}", "-lcasadi",
+               f"-Wl,-rpath,{tc.casadi_lib_dir}"]
+        _run(cmd, "compiling the generator")
+        return dict(kind="generator", key=key, toolchain=json.loads(tc.fingerprint()))
+
+    build_once(final, build)
+    return final / "bp_generator"
+
+
+def model_build(spec, tc: Toolchain) -> Path:
+    """Directory of the model build of ``spec`` (extension module and ``.casadi`` files)."""
+    gen = generator(tc)
+    key = _digest(generator_key(tc), spec.text, _source("wrapper.c"), GENERATED_FLAGS, tc.python_include)
+    final = cache_dir() / f"model-{key[:20]}"
+    modname = f"_bp_{key[:20]}"
+
+    def build(tmp: Path) -> dict:
+        _notice(f"building the compiled dynamics of this bicycle structure (one time, ~1 min) in {final}")
+        (tmp / "spec.txt").write_text(spec.text)
+        t0 = time.perf_counter()
+        out = _run([str(gen), str(tmp / "spec.txt"), str(tmp)], "running the generator")
+        t1 = time.perf_counter()
+        gen_info = json.loads(out.strip().splitlines()[-1])
+        (tmp / "wrapper.c").write_bytes(_source("wrapper.c"))
+        idx = spec.text.split("\n")
+        fields = {ln.split()[0]: ln.split()[1:] for ln in idx if ln}
+        macros = [f"-DNQ={fields['nq'][0]}", f"-DNS={fields['nq'][2]}", f"-DNT={fields['nq'][4]}",
+                  f"-DDEP_INIT={{{','.join(fields['dep'])}}}", f"-DFAR_INIT={{{','.join(fields['shift'])}}}",
+                  f"-DMODNAME={modname}"]
+        cc = [tc.cxx, "-x", "c", "-std=c99", *GENERATED_FLAGS, f"-I{tmp}"]
+        jobs = [(cc + ["-c", str(tmp / "gen_jac.c"), "-o", str(tmp / "gen_jac.o")], "compiling gen_jac.c"),
+                (cc + ["-c", str(tmp / "gen_main.c"), "-o", str(tmp / "gen_main.o")], "compiling gen_main.c"),
+                (cc + [f"-I{tc.python_include}", *macros, "-c", str(tmp / "wrapper.c"), "-o",
+                       str(tmp / "wrapper.o")], "compiling wrapper.c")]
+        procs = [(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), what)
+                 for cmd, what in jobs]
+        for p, what in procs:
+            _, err = p.communicate()
+            if p.returncode != 0:
+                tail = "\n".join(err.strip().splitlines()[-20:])
+                raise BuildError(f"{what} failed (exit {p.returncode}):\n{tail}")
+        so = tmp / f"{modname}{tc.ext_suffix}"
+        _run([tc.cxx, "-shared", str(tmp / "wrapper.o"), str(tmp / "gen_main.o"), str(tmp / "gen_jac.o"),
+              "-o", str(so), "-lm"], "linking the extension")
+        t2 = time.perf_counter()
+        for f in ("gen_main.o", "gen_jac.o", "wrapper.o"):
+            (tmp / f).unlink()
+        return dict(kind="model", key=key, module=modname, extension=so.name, generator=gen_info,
+                    generate_s=t1 - t0, compile_s=t2 - t1, toolchain=json.loads(tc.fingerprint()))
+
+    build_once(final, build)
+    return final

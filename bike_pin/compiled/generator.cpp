@@ -1,0 +1,387 @@
+// bike_pin compiled-backend generator (package data of bike_pin.compiled; built once per toolchain).
+//
+// Reads a model specification written by bike_pin/compiled/spec.py (the joint tree of the
+// Pinocchio model, the two closure frames, wheel radii, gravity and the index maps), rebuilds
+// the model with Pinocchio's templates on the scalar ::casadi::SX, in which every number that
+// depends on the bicycle's parameters is an entry of a symbolic vector p, and writes:
+//   <out>/gen_main.c  C code of bp_step, bp_rhs, bp_res, bp_hol, bp_energy (CasADi CodeGenerator)
+//   <out>/gen_jac.c   C code of bp_jac (compiled apart: it is the large one)
+//   <out>/<name>.casadi  the same Functions serialized, plus "terms" (for the linearization).
+// The math is that of bike_pin.nullspace / bike_pin.dynamics (fast path), written once on SX:
+//   A(q) from the two frame Jacobians and the closed-form rolling rows; X = A_k^{-1} [A_d | I];
+//   Gamma = [I; -X_d]; exact drift from frame accelerations at zero joint acceleration;
+//   c_k = -A_k^{-1} drift; M (CRBA), h (RNEA at zero acceleration);
+//   M~ = Gamma^T M Gamma, bias = Gamma^T (h + M c), B~ = Gamma[tau]^T; (E, F) by Cholesky of M~.
+// All kinematics are evaluated with the common planar translation removed (x_r, y_r subtracted
+// from both wheels' x, y): every output is invariant to it and round-off then does not grow
+// with the distance from the origin.
+#include <pinocchio/autodiff/casadi.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/algorithm/energy.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+typedef ::casadi::SX ADS;
+typedef pinocchio::ModelTpl<ADS> SXModel;
+typedef pinocchio::DataTpl<ADS> SXData;
+typedef Eigen::Matrix<ADS, Eigen::Dynamic, Eigen::Dynamic> MatX;
+typedef Eigen::Matrix<ADS, Eigen::Dynamic, 1> VecX;
+typedef Eigen::Matrix<ADS, 3, 1> Vec3;
+typedef Eigen::Matrix<ADS, 3, 3> Mat3;
+
+struct Spec {
+  int nq = 0, ns = 0, nt = 0, np = 0;
+  std::vector<int> seed_of_pin, pin_pos, k_pin, d_pin, tau_pin, dep, roll, shift;
+  SXModel model;
+  pinocchio::FrameIndex f_axle_R = 0, f_hub = 0;
+  ADS radius_rear, radius_front;
+};
+
+class Reader {
+ public:
+  Reader(const std::string & path, const ::casadi::SX & p) : in_(path), p_(p) {
+    if (!in_) throw std::runtime_error("cannot open " + path);
+  }
+  std::string word() {
+    std::string w;
+    if (!(in_ >> w)) throw std::runtime_error("unexpected end of the specification");
+    return w;
+  }
+  void expect(const std::string & w) {
+    const std::string got = word();
+    if (got != w) throw std::runtime_error("specification: expected '" + w + "', got '" + got + "'");
+  }
+  int integer() { return std::stoi(word()); }
+  std::vector<int> ints(int n) { std::vector<int> v(n); for (auto & x : v) x = integer(); return v; }
+  // a number: a constant ("0.35") or an entry of the parameter vector ("p12")
+  ADS ref() {
+    const std::string w = word();
+    if (w[0] == 'p') return p_(std::stoi(w.substr(1)));
+    return ADS(std::stod(w));
+  }
+  pinocchio::SE3Tpl<ADS> se3() {
+    Mat3 R; Vec3 t;
+    for (int r = 0; r < 3; ++r) for (int c = 0; c < 3; ++c) R(r, c) = ref();
+    for (int r = 0; r < 3; ++r) t[r] = ref();
+    return pinocchio::SE3Tpl<ADS>(R, t);
+  }
+ private:
+  std::ifstream in_;
+  ::casadi::SX p_;
+};
+
+static Spec read_spec(const std::string & path, ::casadi::SX & p) {
+  Spec s;
+  {  // the header gives the size of p
+    std::ifstream in(path);
+    std::string w; int np = -1;
+    while (in >> w) if (w == "np") { in >> np; break; }
+    if (np < 0) throw std::runtime_error("specification without 'np'");
+    p = ::casadi::SX::sym("p", np);
+    s.np = np;
+  }
+  Reader rd(path, p);
+  rd.expect("bike_pin_spec"); rd.expect("1");
+  rd.expect("nq"); s.nq = rd.integer();
+  rd.expect("ns"); s.ns = rd.integer();
+  rd.expect("nt"); s.nt = rd.integer();
+  rd.expect("np"); rd.integer();
+  rd.expect("seed_of_pin"); s.seed_of_pin = rd.ints(s.nq);
+  rd.expect("pin_pos"); s.pin_pos = rd.ints(s.nq);
+  rd.expect("k_pin"); s.k_pin = rd.ints(9);
+  rd.expect("d_pin"); s.d_pin = rd.ints(s.ns);
+  rd.expect("tau_pin"); s.tau_pin = rd.ints(s.nt);
+  rd.expect("dep"); s.dep = rd.ints(5);
+  rd.expect("roll"); s.roll = rd.ints(8);
+  rd.expect("shift"); s.shift = rd.ints(4);
+  rd.expect("njoints"); const int nj = rd.integer();
+  std::vector<pinocchio::InertiaTpl<ADS>> inertias;
+  for (int j = 1; j <= nj; ++j) {
+    rd.expect("joint");
+    const std::string name = rd.word(), type = rd.word();
+    const int parent = rd.integer();
+    Vec3 axis = Vec3::Zero();
+    if (type == "RU" || type == "PU") for (int r = 0; r < 3; ++r) axis[r] = rd.ref();
+    const pinocchio::SE3Tpl<ADS> M = rd.se3();
+    pinocchio::JointIndex id;
+    if (type == "PX") id = s.model.addJoint(parent, pinocchio::JointModelPrismaticTpl<ADS, 0, 0>(), M, name);
+    else if (type == "PY") id = s.model.addJoint(parent, pinocchio::JointModelPrismaticTpl<ADS, 0, 1>(), M, name);
+    else if (type == "PZ") id = s.model.addJoint(parent, pinocchio::JointModelPrismaticTpl<ADS, 0, 2>(), M, name);
+    else if (type == "RX") id = s.model.addJoint(parent, pinocchio::JointModelRevoluteTpl<ADS, 0, 0>(), M, name);
+    else if (type == "RY") id = s.model.addJoint(parent, pinocchio::JointModelRevoluteTpl<ADS, 0, 1>(), M, name);
+    else if (type == "RZ") id = s.model.addJoint(parent, pinocchio::JointModelRevoluteTpl<ADS, 0, 2>(), M, name);
+    else if (type == "RU") id = s.model.addJoint(parent, pinocchio::JointModelRevoluteUnalignedTpl<ADS, 0>(axis), M, name);
+    else if (type == "PU") id = s.model.addJoint(parent, pinocchio::JointModelPrismaticUnalignedTpl<ADS, 0>(axis), M, name);
+    else throw std::runtime_error("unsupported joint type " + type);
+    if ((int)id != j) throw std::runtime_error("joint order differs from the specification");
+    rd.expect("inertia");
+    const ADS mass = rd.ref();
+    Vec3 lever; for (int r = 0; r < 3; ++r) lever[r] = rd.ref();
+    Mat3 I;
+    for (int r = 0; r < 3; ++r) for (int c = 0; c < 3; ++c) I(r, c) = rd.ref();
+    inertias.push_back(pinocchio::InertiaTpl<ADS>(mass, lever, pinocchio::Symmetric3Tpl<ADS, 0>(I)));
+  }
+  for (int k = 0; k < 2; ++k) {
+    rd.expect("frame");
+    const std::string name = rd.word();
+    const int parent = rd.integer();
+    const pinocchio::SE3Tpl<ADS> M = rd.se3();
+    const pinocchio::FrameIndex id = s.model.addFrame(
+      pinocchio::FrameTpl<ADS>(name, parent, 0, M, pinocchio::OP_FRAME), false);
+    (k == 0 ? s.f_axle_R : s.f_hub) = id;
+  }
+  // inertias after the frames: addFrame would otherwise add the (zero) frame inertias
+  for (int j = 1; j <= nj; ++j) s.model.inertias[j] = inertias[j - 1];
+  rd.expect("radii"); s.radius_rear = rd.ref(); s.radius_front = rd.ref();
+  rd.expect("gravity");
+  Vec3 g; for (int r = 0; r < 3; ++r) g[r] = rd.ref();
+  s.model.gravity = pinocchio::MotionTpl<ADS>(g, Vec3::Zero());
+  rd.expect("end");
+  if (s.model.nq != s.nq) throw std::runtime_error("nq of the joints differs from the specification");
+  return s;
+}
+
+static ::casadi::SX to_sx(const MatX & m) {
+  ::casadi::SX out = ::casadi::SX::zeros(m.rows(), m.cols());
+  for (int i = 0; i < m.rows(); ++i) for (int j = 0; j < m.cols(); ++j) out(i, j) = m(i, j);
+  return out;
+}
+
+static MatX from_sx(const ::casadi::SX & s) {
+  MatX out(s.size1(), s.size2());
+  for (int i = 0; i < s.size1(); ++i) for (int j = 0; j < s.size2(); ++j) out(i, j) = s(i, j);
+  return out;
+}
+
+// Configuration in Pinocchio's order with the common planar translation removed.
+static VecX shifted_pin_q(const Spec & s, const ::casadi::SX & q) {
+  ::casadi::SX qs = q;
+  const int ixr = s.shift[0], iyr = s.shift[1], ixf = s.shift[2], iyf = s.shift[3];
+  qs(ixf) = q(ixf) - q(ixr);
+  qs(iyf) = q(iyf) - q(iyr);
+  qs(ixr) = 0;
+  qs(iyr) = 0;
+  VecX qp(s.nq);
+  for (int i = 0; i < s.nq; ++i) qp[i] = qs(s.seed_of_pin[i]);
+  return qp;
+}
+
+struct Reduced {
+  ::casadi::SX qdot, E, F, M_tilde, bias, B_tilde, xmax;
+};
+
+// Eq. 9 exactly as bike_pin.dynamics.reduced_terms (fast path).
+static Reduced reduced_dynamics(const Spec & s, const ::casadi::SX & q, const ::casadi::SX & v) {
+  using namespace pinocchio;
+  const SXModel & model = s.model;
+  SXData data(model);
+  const int nq = s.nq, ns = s.ns, nt = s.nt;
+  const ReferenceFrame LWA = LOCAL_WORLD_ALIGNED;
+  const VecX qp = shifted_pin_q(s, q);
+  // 1. A(q) (rows: centre gap, axle alignment, rolling) in Pinocchio's column order
+  computeJointJacobians(model, data, qp);
+  updateFramePlacements(model, data);
+  SXData::Matrix6x JR = SXData::Matrix6x::Zero(6, nq), JH = SXData::Matrix6x::Zero(6, nq);
+  getFrameJacobian(model, data, s.f_axle_R, LWA, JR);
+  getFrameJacobian(model, data, s.f_hub, LWA, JH);
+  const Mat3 RR = data.oMf[s.f_axle_R].rotation();
+  MatX A = MatX::Zero(9, nq);
+  for (int j = 0; j < nq; ++j) {
+    for (int r = 0; r < 3; ++r) A(r, j) = JR(r, j) - JH(r, j);
+    Vec3 dw; for (int r = 0; r < 3; ++r) dw[r] = JR(3 + r, j) - JH(3 + r, j);
+    A(3, j) = RR(0, 0) * dw[0] + RR(1, 0) * dw[1] + RR(2, 0) * dw[2];
+    A(4, j) = RR(0, 2) * dw[0] + RR(1, 2) * dw[1] + RR(2, 2) * dw[2];
+  }
+  const int ixr = s.roll[0], iyr = s.roll[1], ithr = s.roll[2], ipsr = s.roll[3];
+  const int ixf = s.roll[4], iyf = s.roll[5], ithf = s.roll[6], ipsf = s.roll[7];
+  A(5, ixr) = ADS(1); A(6, iyr) = ADS(1); A(7, ixf) = ADS(1); A(8, iyf) = ADS(1);
+  A(5, ipsr) = s.radius_rear * cos(qp[ithr]);
+  A(6, ipsr) = s.radius_rear * sin(qp[ithr]);
+  A(7, ipsf) = s.radius_front * cos(qp[ithf]);
+  A(8, ipsf) = s.radius_front * sin(qp[ithf]);
+  // 2. X = A_k^{-1} [A_d | I]: one symbolic factorization for Gamma and the drift correction
+  ::casadi::SX Ak = ::casadi::SX(::casadi::Sparsity(9, 9));
+  for (int i = 0; i < 9; ++i) for (int j = 0; j < 9; ++j) {
+    const ADS & a = A(i, s.k_pin[j]);
+    if (!a.is_zero()) Ak(i, j) = a;
+  }
+  ::casadi::SX rhs = ::casadi::SX::zeros(9, ns + 9);
+  for (int i = 0; i < 9; ++i) {
+    for (int j = 0; j < ns; ++j) rhs(i, j) = A(i, s.d_pin[j]);
+    rhs(i, ns + i) = 1;
+  }
+  const ::casadi::SX X = ::casadi::SX::solve(Ak, rhs);
+  MatX G = MatX::Zero(nq, ns);
+  for (int j = 0; j < ns; ++j) G(s.d_pin[j], j) = ADS(1);
+  for (int i = 0; i < 9; ++i) for (int j = 0; j < ns; ++j) G(s.k_pin[i], j) = -X(i, j);
+  VecX vv(ns); for (int j = 0; j < ns; ++j) vv[j] = v(j);
+  const VecX vp = G * vv;
+  // 3. exact drift A_dot q_dot from the kinematics of (q, q_dot, 0)
+  const VecX zero = VecX::Zero(nq);
+  forwardKinematics(model, data, qp, vp, zero);
+  updateFramePlacements(model, data);
+  const MotionTpl<ADS> aR = getFrameClassicalAcceleration(model, data, s.f_axle_R, LWA);
+  const MotionTpl<ADS> aH = getFrameClassicalAcceleration(model, data, s.f_hub, LWA);
+  const Vec3 wR = getFrameVelocity(model, data, s.f_axle_R, LWA).angular();
+  const Vec3 wF = getFrameVelocity(model, data, s.f_hub, LWA).angular();
+  VecX dr(9);
+  for (int r = 0; r < 3; ++r) dr[r] = aR.linear()[r] - aH.linear()[r];
+  const Vec3 cr = wF.cross(wR);
+  Vec3 t; for (int r = 0; r < 3; ++r) t[r] = (aR.angular()[r] - aH.angular()[r]) - cr[r];
+  dr[3] = RR(0, 0) * t[0] + RR(1, 0) * t[1] + RR(2, 0) * t[2];
+  dr[4] = RR(0, 2) * t[0] + RR(1, 2) * t[1] + RR(2, 2) * t[2];
+  ADS w = s.radius_rear * vp[ipsr] * vp[ithr];
+  dr[5] = -w * sin(qp[ithr]); dr[6] = w * cos(qp[ithr]);
+  w = s.radius_front * vp[ipsf] * vp[ithf];
+  dr[7] = -w * sin(qp[ithf]); dr[8] = w * cos(qp[ithf]);
+  VecX c = VecX::Zero(nq);
+  for (int i = 0; i < 9; ++i) {
+    ADS ck = 0;
+    for (int k = 0; k < 9; ++k) ck += X(i, ns + k) * dr[k];
+    c[s.k_pin[i]] = -ck;
+  }
+  // 4. tree dynamics: M (CRBA, upper triangle) and h = C q_dot + g
+  crba(model, data, qp, Convention::WORLD);
+  MatX M(nq, nq);
+  for (int i = 0; i < nq; ++i) for (int j = i; j < nq; ++j) { M(i, j) = data.M(i, j); M(j, i) = data.M(i, j); }
+  nonLinearEffects(model, data, qp, vp);
+  const VecX h = data.nle;
+  const MatX GT = G.transpose();
+  const MatX Mt = GT * (M * G);
+  const VecX bias = GT * (h + M * c);
+  MatX Bt(ns, nt);
+  for (int i = 0; i < ns; ++i) for (int j = 0; j < nt; ++j) Bt(i, j) = G(s.tau_pin[j], i);
+  // 5. (E, F) = M~^{-1} [-bias | B~] by Cholesky (as LAPACK dposv in the numpy path)
+  MatX L = MatX::Zero(ns, ns);
+  for (int j = 0; j < ns; ++j) {
+    ADS d = Mt(j, j);
+    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+    L(j, j) = sqrt(d);
+    for (int i = j + 1; i < ns; ++i) {
+      ADS e = Mt(i, j);
+      for (int k = 0; k < j; ++k) e -= L(i, k) * L(j, k);
+      L(i, j) = e / L(j, j);
+    }
+  }
+  MatX Y(ns, 1 + nt);
+  for (int i = 0; i < ns; ++i) { Y(i, 0) = -bias[i]; for (int j = 0; j < nt; ++j) Y(i, 1 + j) = Bt(i, j); }
+  for (int col = 0; col < 1 + nt; ++col) {
+    for (int i = 0; i < ns; ++i) {
+      ADS e = Y(i, col);
+      for (int k = 0; k < i; ++k) e -= L(i, k) * Y(k, col);
+      Y(i, col) = e / L(i, i);
+    }
+    for (int i = ns - 1; i >= 0; --i) {
+      ADS e = Y(i, col);
+      for (int k = i + 1; k < ns; ++k) e -= L(k, i) * Y(k, col);
+      Y(i, col) = e / L(i, i);
+    }
+  }
+  Reduced out;
+  ::casadi::SX qdot = ::casadi::SX::zeros(nq, 1);
+  for (int i = 0; i < nq; ++i) qdot(i) = vp[s.pin_pos[i]];
+  out.qdot = qdot;
+  out.E = to_sx(Y.leftCols(1));
+  out.F = to_sx(Y.rightCols(nt));
+  out.M_tilde = to_sx(Mt);
+  out.bias = to_sx(bias);
+  out.B_tilde = to_sx(Bt);
+  // the numpy path's singularity test: max |A_k^{-1} [A_d | I]|
+  out.xmax = ::casadi::SX::mmax(fabs(X));
+  return out;
+}
+
+// Holonomic residual f(q) (bike_pin.kinematics.holonomic_residual) and its Jacobian w.r.t. dep.
+static void holonomic(const Spec & s, const ::casadi::SX & q, ::casadi::SX & r, ::casadi::SX & J_dep) {
+  using namespace pinocchio;
+  SXData data(s.model);
+  const VecX qp = shifted_pin_q(s, q);
+  framesForwardKinematics(s.model, data, qp);
+  const SE3Tpl<ADS> & oR = data.oMf[s.f_axle_R];
+  const SE3Tpl<ADS> & oF = data.oMf[s.f_hub];
+  r = ::casadi::SX::zeros(5, 1);
+  for (int k = 0; k < 3; ++k) r(k) = oR.translation()[k] - oF.translation()[k];
+  const Vec3 a = oR.rotation().transpose() * oF.rotation().col(1);
+  r(3) = a[0];
+  r(4) = a[2];
+  std::vector<::casadi::SX> qd;
+  for (int i = 0; i < 5; ++i) qd.push_back(q(s.dep[i]));
+  J_dep = ::casadi::SX::densify(::casadi::SX::jacobian(r, ::casadi::SX::vertcat(qd)));
+}
+
+static ADS mechanical_energy(const Spec & s, const ::casadi::SX & q, const ::casadi::SX & qdot) {
+  SXData data(s.model);
+  const VecX qp = shifted_pin_q(s, q);
+  VecX vp(s.nq);
+  for (int i = 0; i < s.nq; ++i) vp[i] = qdot(s.seed_of_pin[i]);
+  const ADS T = pinocchio::computeKineticEnergy(s.model, data, qp, vp);
+  const ADS V = pinocchio::computePotentialEnergy(s.model, data, qp);
+  return T + V;
+}
+
+int main(int argc, char ** argv) {
+  if (argc != 3) {
+    std::cerr << "usage: " << argv[0] << " SPEC OUTDIR" << std::endl;
+    return 2;
+  }
+  try {
+    const std::string spec_path = argv[1], out = argv[2];
+    const auto t0 = std::chrono::steady_clock::now();
+    ::casadi::SX p;
+    const Spec s = read_spec(spec_path, p);
+    const ::casadi::SX q = ::casadi::SX::sym("q", s.nq), v = ::casadi::SX::sym("v", s.ns);
+    const ::casadi::SX tau = ::casadi::SX::sym("tau", s.nt), qd = ::casadi::SX::sym("qdot", s.nq);
+    const Reduced red = reduced_dynamics(s, q, v);
+    const ::casadi::SX vdot = red.E + ::casadi::SX::mtimes(red.F, tau);
+    ::casadi::Dict fopt; fopt["cse"] = true;
+    ::casadi::Function f_step("bp_step", {q, v, p}, {red.qdot, red.E, red.F, red.xmax},
+                            {"q", "v", "p"}, {"qdot", "E", "F", "xmax"}, fopt);
+    ::casadi::Function f_ef("bp_ef", {q, v, p}, {red.qdot, red.E, red.F},
+                          {"q", "v", "p"}, {"qdot", "E", "F"}, fopt);
+    ::casadi::Function f_rhs("bp_rhs", {q, v, tau, p}, {red.qdot, vdot},
+                           {"q", "v", "tau", "p"}, {"qdot", "vdot"}, fopt);
+    const ::casadi::SX f = ::casadi::SX::vertcat({red.qdot, vdot});
+    const ::casadi::SX J = ::casadi::SX::jacobian(f, ::casadi::SX::vertcat({q, v, tau}));
+    ::casadi::Function f_jac("bp_jac", {q, v, tau, p}, {J}, {"q", "v", "tau", "p"}, {"J"}, fopt);
+    ::casadi::Function f_terms("bp_terms", {q, v, p}, {red.qdot, red.M_tilde, red.bias, red.B_tilde},
+                             {"q", "v", "p"}, {"qdot", "M_tilde", "bias_tilde", "B_tilde"}, fopt);
+    ::casadi::SX r, J_dep;
+    holonomic(s, q, r, J_dep);
+    ::casadi::Function f_hol("bp_hol", {q, p}, {r, J_dep}, {"q", "p"}, {"r", "J_dep"}, fopt);
+    ::casadi::Function f_res("bp_res", {q, p}, {r}, {"q", "p"}, {"r"}, fopt);
+    ::casadi::Function f_energy("bp_energy", {q, qd, p}, {mechanical_energy(s, q, qd)},
+                              {"q", "qdot", "p"}, {"E"}, fopt);
+    const auto t1 = std::chrono::steady_clock::now();
+    ::casadi::Dict copt; copt["with_header"] = true;
+    ::casadi::CodeGenerator cg_main("gen_main.c", copt);
+    cg_main.add(f_step); cg_main.add(f_rhs); cg_main.add(f_res); cg_main.add(f_hol); cg_main.add(f_energy);
+    cg_main.generate(out + "/");
+    ::casadi::CodeGenerator cg_jac("gen_jac.c", copt);
+    cg_jac.add(f_jac);
+    cg_jac.generate(out + "/");
+    for (const ::casadi::Function & fn : {f_ef, f_rhs, f_jac, f_hol, f_energy, f_terms})
+      fn.save(out + "/" + fn.name() + ".casadi");
+    const auto t2 = std::chrono::steady_clock::now();
+    std::cout << "{\"symbolic_s\": " << std::chrono::duration<double>(t1 - t0).count()
+              << ", \"codegen_s\": " << std::chrono::duration<double>(t2 - t1).count()
+              << ", \"np\": " << s.np
+              << ", \"n_instructions\": {\"step\": " << f_step.n_instructions()
+              << ", \"jac\": " << f_jac.n_instructions() << ", \"hol\": " << f_hol.n_instructions()
+              << "}, \"jac_nnz\": " << J.nnz() << "}" << std::endl;
+  } catch (const std::exception & e) {
+    std::cerr << "bike_pin generator: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}

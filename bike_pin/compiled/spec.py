@@ -1,0 +1,173 @@
+"""The generator's input: the model's joint tree with its parameter-dependent numbers as symbols.
+
+:func:`model_spec` flattens the numbers the dynamics depend on -- joint axes
+and placements, body inertias, the placements of the two closure frames,
+the wheel radii and gravity -- in a fixed order.  An entry that does not
+change when the bicycle's parameters change is written as a constant (the
+identity rotations, the structural zeros of a laterally symmetric bicycle);
+every other entry becomes ``p[k]``, an input of the generated functions.
+Which entries vary is found by rebuilding the model from two seeded
+perturbations of the parameters: an entry equal in all three models is a
+constant.  One generated backend therefore serves every parameter set with
+the same *structure* (joint tree, index maps and constant entries): the
+structure text is the key of the build, the numeric vector ``p`` is filled
+at load time.
+"""
+from __future__ import annotations
+
+import hashlib
+import warnings
+from dataclasses import dataclass
+from typing import List, Tuple
+
+import numpy as np
+
+from ..kinematics import DEPENDENT_CONFIG
+from ..model import BicycleModel, ModelError
+from ..params import BicycleParams, InertiaWarning, params_from_dict
+
+#: Pinocchio joint short names -> the generator's joint codes.
+_JOINT_CODES = {"JointModelPX": "PX", "JointModelPY": "PY", "JointModelPZ": "PZ",
+                "JointModelRX": "RX", "JointModelRY": "RY", "JointModelRZ": "RZ",
+                "JointModelRevoluteUnaligned": "RU", "JointModelPrismaticUnaligned": "PU"}
+#: Closure frames, in the generator's order.
+CLOSURE_FRAMES = ("front_axle_R", "front_hub")
+#: Relative size of the parameter perturbations that reveal which numbers vary.
+_PERTURBATION = 1e-4
+
+
+class UnsupportedModelError(ModelError):
+    """The model has a joint type or feature the generator does not handle."""
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """The generator's input for one model.
+
+    Attributes
+    ----------
+    text : str
+        The specification file (structure only: constants and ``p<k>`` references).
+    p : ndarray, shape (n_p,)
+        Numeric values of the parameter entries for this bicycle.
+    key : str
+        SHA-256 of ``text``.
+    """
+
+    text: str
+    p: np.ndarray
+    key: str
+
+
+def _tree_numbers(model: BicycleModel) -> Tuple[List[str], List[float]]:
+    """Joint codes/parents (structure tokens) and the flat list of numbers, in the spec's order."""
+    pm = model.pin_model
+    if np.any(np.asarray(pm.armature) != 0):
+        raise UnsupportedModelError("joint armature is not supported by the generator")
+    tokens: List[str] = []
+    nums: List[float] = []
+    for j in range(1, pm.njoints):
+        short = pm.joints[j].shortname()
+        if short not in _JOINT_CODES:
+            raise UnsupportedModelError(f"joint {pm.names[j]!r} of type {short} is not supported; "
+                                        f"supported: {', '.join(sorted(_JOINT_CODES))}")
+        code = _JOINT_CODES[short]
+        tokens.append(f"{pm.names[j]} {code} {pm.parents[j]}")
+        if code in ("RU", "PU"):
+            nums.extend(np.asarray(pm.joints[j].extract().axis, float))
+        M = pm.jointPlacements[j]
+        nums.extend(np.asarray(M.rotation).ravel())
+        nums.extend(np.asarray(M.translation))
+        I = pm.inertias[j]
+        nums.append(float(I.mass))
+        nums.extend(np.asarray(I.lever))
+        nums.extend(np.asarray(I.inertia).ravel())
+    for name in CLOSURE_FRAMES:
+        fr = pm.frames[model.frame_ids[name]]
+        tokens.append(f"{name} {fr.parentJoint}")
+        nums.extend(np.asarray(fr.placement.rotation).ravel())
+        nums.extend(np.asarray(fr.placement.translation))
+    prm = model.params
+    nums.extend([prm.rear_wheel.radius, prm.front_wheel.radius])
+    nums.extend(np.asarray(pm.gravity.linear))
+    return tokens, [float(x) for x in nums]
+
+
+def _perturbed(params: BicycleParams, seed: int) -> BicycleParams:
+    """The parameters with every number scaled by ``1 + _PERTURBATION * u``, ``u`` in [1, 2)."""
+    rng = np.random.default_rng(seed)
+
+    def walk(x):
+        if isinstance(x, dict):
+            return {k: (v if k == "name" else walk(v)) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            if len(x) and all(isinstance(r, (list, tuple)) and len(r) == len(x) for r in x):
+                # a symmetric matrix (inertia) stays symmetric
+                n = len(x)
+                f = 1.0 + _PERTURBATION * (1.0 + rng.random((n, n)))
+                f = np.triu(f) + np.triu(f, 1).T
+                return [[float(x[i][j]) * f[i, j] for j in range(n)] for i in range(n)]
+            return [walk(v) for v in x]
+        if isinstance(x, (int, float)) and not isinstance(x, bool):
+            return float(x) * (1.0 + _PERTURBATION * (1.0 + rng.random()))
+        return x
+
+    with warnings.catch_warnings():
+        # the wheels sit on the triangle inequality's boundary (a thin disc): perturbed, they may cross it
+        warnings.simplefilter("ignore", InertiaWarning)
+        return params_from_dict(walk(params.to_dict()), name=params.name)
+
+
+def model_spec(model: BicycleModel, build_numpy_model) -> ModelSpec:
+    """The generator's specification of ``model`` and its numeric parameter vector.
+
+    Parameters
+    ----------
+    model : BicycleModel
+    build_numpy_model : callable ``(BicycleParams) -> BicycleModel``
+        Builds a model without a compiled backend (for the perturbed parameters).
+    """
+    tokens, base = _tree_numbers(model)
+    varying = np.zeros(len(base), bool)
+    for seed in (1, 2):
+        t2, other = _tree_numbers(build_numpy_model(_perturbed(model.params, seed)))
+        if t2 != tokens or len(other) != len(base):
+            raise UnsupportedModelError("the joint tree changes with the parameter values")
+        varying |= np.asarray(other) != np.asarray(base)
+    refs: List[str] = []
+    p: List[float] = []
+    for value, var in zip(base, varying):
+        if var:
+            refs.append(f"p{len(p)}")
+            p.append(value)
+        else:
+            refs.append(repr(value))
+    pos = iter(refs)
+
+    def take(n):
+        return " ".join(next(pos) for _ in range(n))
+
+    pm = model.pin_model
+    idx = model.idx
+    lines = ["bike_pin_spec 1",
+             f"nq {model.nq} ns {model.n_speeds} nt {model.n_tau} np {len(p)}",
+             "seed_of_pin " + " ".join(map(str, model.seed_of_pin)),
+             "pin_pos " + " ".join(map(str, model.pin_pos)),
+             "k_pin " + " ".join(map(str, model.k_pin)),
+             "d_pin " + " ".join(map(str, model.d_pin)),
+             "tau_pin " + " ".join(map(str, model.tau_pin)),
+             "dep " + " ".join(str(idx[n]) for n in DEPENDENT_CONFIG),
+             "roll " + " ".join(str(c) for cols in model.roll_cols for c in cols),
+             "shift " + " ".join(str(idx[n]) for n in ("x_r", "y_r", "x_f", "y_f")),
+             f"njoints {pm.njoints - 1}"]
+    for j, tok in enumerate(tokens[: pm.njoints - 1], start=1):
+        code = tok.split()[1]
+        axis = take(3) + " " if code in ("RU", "PU") else ""
+        lines.append(f"joint {tok} {axis}{take(12)} inertia {take(13)}")
+    for tok in tokens[pm.njoints - 1:]:
+        lines.append(f"frame {tok} {take(12)}")
+    lines.append(f"radii {take(2)}")
+    lines.append(f"gravity {take(3)}")
+    lines.append("end")
+    text = "\n".join(lines) + "\n"
+    return ModelSpec(text=text, p=np.array(p), key=hashlib.sha256(text.encode()).hexdigest())
