@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench reproduce venv clean
+.PHONY: demo test bench reproduce venv backend clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -17,10 +17,15 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/bike-pin demo --out out/demo
 
-test: $(STAMP)
+# the compiled backend of both presets (built once into ~/.cache/bike_pin or $BIKE_PIN_CACHE_DIR;
+# minutes the first time, a no-op after): a build failure stops here instead of a numpy fallback
+backend: $(STAMP)
+	$(PY) -W ignore -c "import bike_pin; [bike_pin.build_model(p, backend='compiled') for p in ('seed', 'meijaard2007')]"
+
+test: backend
 	$(PY) -m pytest -q -ra
 
-bench: $(STAMP)
+bench: backend
 	$(PY) benchmarks/run.py
 
 reproduce: $(STAMP)

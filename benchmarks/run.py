@@ -98,10 +98,11 @@ def main() -> int:
     from bike_pin.scenarios import run
     from bike_pin.simulate import simulate
 
-    out = {"machine": machine(), "rhs_us": {}, "agreement": {}, "simulate": {}, "notes": {}}
+    out = {"machine": machine(), "rhs_us": {}, "jacobian_us": {}, "build_s": {}, "agreement": {},
+           "simulate": {}, "notes": {}}
     rng = np.random.default_rng(2026)
     for preset in ("seed", "meijaard2007"):
-        m = build_model(preset)
+        m = build_model(preset, backend="numpy")
         d = m.create_data()
         q, v, tau = state(m, d, rng)
         out["rhs_us"][f"pinocchio/{preset}"] = median_us(lambda: forward_dynamics(m, d, q, v, tau),
@@ -128,10 +129,14 @@ def main() -> int:
                 out["notes"][f"sympy-C/{preset}"] = f"not built: {exc}"
         except ImportError as exc:
             out["notes"]["reference"] = f"sympy reference unavailable: {exc}"
+    try:
+        compiled_rows(out, rng)
+    except Exception as exc:  # noqa: BLE001 - report why the compiled rows are missing
+        out["notes"]["compiled"] = f"compiled backend unavailable: {exc}"
     # where the time goes: the Pinocchio calls of one reduced-dynamics evaluation, alone
     import pinocchio as pin
 
-    m = build_model("seed")
+    m = build_model("seed", backend="numpy")
     d = m.create_data()
     q, v, tau = state(m, d, rng)
     pm, pd = m.pin_model, d.pin_data
@@ -176,32 +181,102 @@ def main() -> int:
                                                "from example-robot-data")
     except Exception as exc:  # noqa: BLE001
         out["notes"]["pinocchio-aba/talos"] = f"baseline unavailable: {exc}"
-    # whole runs
-    m = build_model("meijaard2007")
-    v0 = np.array([0.5, -4.6 / 0.3, 0.0])
-    simulate(m, reference_configuration(m), v0, 0.5)  # warm-up
-    walls = []
-    for _ in range(3):
-        r = simulate(m, reference_configuration(m), v0, 10.0, rtol=1e-9, atol=1e-10)
-        walls.append(r.wall_time_s)
-    w = float(np.median(walls))
-    out["simulate"]["free/meijaard2007 10 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
-                                                 "realtime_factor": 10.0 / w}
-    walls = []
-    for _ in range(3):
-        r, s = run("propulsion", "seed")
-        walls.append(r.wall_time_s)
-    w = float(np.median(walls))
-    out["simulate"]["propulsion/seed 20 s"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
-                                               "realtime_factor": 20.0 / w}
+    # whole runs, both backends side by side
+    for backend in ("numpy", "compiled"):
+        if backend == "compiled" and "compiled" in out["notes"]:
+            continue
+        tag = "" if backend == "numpy" else " compiled"
+        os.environ["BIKE_PIN_BACKEND"] = backend
+        try:
+            m = build_model("meijaard2007")
+            v0 = np.array([0.5, -4.6 / 0.3, 0.0])
+            simulate(m, reference_configuration(m), v0, 0.5)  # warm-up
+            walls = []
+            for _ in range(3):
+                r = simulate(m, reference_configuration(m), v0, 10.0, rtol=1e-9, atol=1e-10)
+                walls.append(r.wall_time_s)
+            w = float(np.median(walls))
+            out["simulate"][f"free/meijaard2007 10 s{tag}"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
+                                                               "realtime_factor": 10.0 / w}
+            walls = []
+            for _ in range(3):
+                r, s = run("propulsion", "seed")
+                walls.append(r.wall_time_s)
+            w = float(np.median(walls))
+            out["simulate"][f"propulsion/seed 20 s{tag}"] = {"wall_s": w, "rhs_evaluations": r.rhs_evaluations,
+                                                             "realtime_factor": 20.0 / w,
+                                                             "final_speed": s["final_speed"]}
+        finally:
+            del os.environ["BIKE_PIN_BACKEND"]
     out["rhs_us_block_medians"] = BLOCKS
     if out["agreement"]:
-        out["agreement"]["max_rel_error"] = max(v["max_rel_error"] for v in out["agreement"].values())
+        out["agreement"]["max_rel_error"] = max(v["max_rel_error"] for k, v in out["agreement"].items()
+                                                if not k.startswith("compiled"))
     (HERE / "results.json").write_text(json.dumps(out, indent=2) + "\n")
     write_readme_table(out)
     print(json.dumps(out["rhs_us"], indent=1))
     print(json.dumps(out["simulate"], indent=1))
     return 0
+
+
+def compiled_rows(out: dict, rng) -> None:
+    """The compiled backend's rows, measured beside the numpy ones in this process."""
+    from bike_pin.compiled import build as cbuild
+    from bike_pin.dynamics import forward_dynamics, numpy_reduced_terms, rhs_jacobian
+    from bike_pin.model import build_model
+    from bike_pin.params import params_from_dict
+    from bike_pin.propulsion import _propulsion_segments
+    from bike_pin.simulate import _Rhs
+
+    for preset in ("seed", "meijaard2007"):
+        mc = build_model(preset, backend="compiled")
+        mn = build_model(preset, backend="numpy")
+        dc, dn = mc.create_data(), mn.create_data()
+        q, v, tau = state(mn, dn, rng)
+        # one evaluation of (q_dot, v_dot): the thin wrapper's call into the generated C
+        out["rhs_us"][f"compiled/{preset}"] = median_us(lambda: mc.compiled.rhs(q, v, tau),
+                                                        key=f"compiled/{preset}")
+        out["rhs_us"][f"compiled forward_dynamics/{preset}"] = median_us(
+            lambda: forward_dynamics(mc, dc, q, v, tau), key=f"compiled forward_dynamics/{preset}")
+        worst = 0.0
+        for _ in range(N_AGREEMENT):
+            qs, vs, ts = state(mn, dn, rng)
+            a = numpy_reduced_terms(mn, dn, qs, vs).accelerations(ts)
+            b = forward_dynamics(mc, dc, qs, vs, ts)
+            worst = max(worst, float(np.max(np.abs(a - b)) / np.max(np.abs(a))))
+        out["agreement"][f"compiled vs numpy/{preset}"] = {"max_rel_error": worst, "states": N_AGREEMENT}
+        if preset == "seed":
+            out["jacobian_us"]["compiled/seed"] = median_us(lambda: mc.compiled.jacobian(q, v, tau), n_calls=500,
+                                                            key="jacobian compiled/seed")
+            out["jacobian_us"]["finite-difference/seed"] = median_us(
+                lambda: rhs_jacobian(mn, dn, q, v, tau, method="finite-difference"), n_calls=20, blocks=3,
+                warmup=3, warmup_s=0.1, key="jacobian finite-difference/seed")
+            # the integrator's whole right-hand side: projection, Eq. 9, the steering gait law
+            y = np.concatenate([q, v, [0.0]])
+            y[: mc.nq] += 1e-10  # as integrated: slightly off the constraints
+            for tag, mdl in (("compiled", mc), ("pinocchio", mn)):
+                segs, _ = _propulsion_segments(mdl, {})
+                rhs = _Rhs(mdl, segs[0].law)
+                out["rhs_us"][f"{tag} rhs + projection + gait law/seed"] = median_us(
+                    lambda: rhs(0.3, y), key=f"{tag} rhs + projection + gait law/seed")
+            # per-parameter-set build: another bicycle of the same structure
+            d = mc.params.to_dict()
+            d["rear_frame"]["mass"] *= 1.1
+            d["geometry"]["trail"] *= 0.9
+            other = params_from_dict(d, name="bench-other")
+            t0 = time.perf_counter()
+            mo = build_model(other, backend="compiled")
+            out["build_s"]["per parameter set (same structure)"] = time.perf_counter() - t0
+            assert mo.compiled.directory == mc.compiled.directory
+            info = mc.compiled.info
+            gen = json.loads((cbuild.generator(cbuild.toolchain()).parent / "build.json").read_text())
+            out["build_s"]["one-time: generator"] = gen["build_s"]
+            out["build_s"]["one-time per structure: generate + compile (seed)"] = info["build_s"]
+            out["build_s"]["per parameter set if parameters were baked in (compile of the C)"] = info["compile_s"]
+    out["notes"]["compiled/seed"] = ("one call of the generated C through the CPython extension "
+                                     "(CompiledBackend.rhs: q_dot and v_dot at (q, v, tau))")
+    out["notes"]["build_s"] = ("one-time builds as recorded by the cache when they ran (build.json); "
+                               "per parameter set: build_model of a new bicycle of the same structure")
 
 
 def readme_table(res: dict) -> str:
@@ -213,13 +288,26 @@ def readme_table(res: dict) -> str:
              "| reduced dynamics, one call | median [us] |", "|---|---|"]
     for k, v in res["rhs_us"].items():
         lines.append(f"| {k} | {v:.1f} |")
+    if res.get("jacobian_us"):
+        lines += ["", "| Jacobian of the right-hand side d(q_dot, v_dot)/d(q, v, tau) | median [us] |",
+                  "|---|---|"]
+        lines += [f"| {k} | {v:.1f} |" for k, v in res["jacobian_us"].items()]
     lines += ["", "| run | wall [s] | dynamics evaluations | real-time factor |", "|---|---|---|---|"]
     for k, v in res["simulate"].items():
         lines.append(f"| {k} | {v['wall_s']:.3f} | {v['rhs_evaluations']} | {v['realtime_factor']:.1f} |")
+    if res.get("build_s"):
+        lines += ["", "| build of the compiled backend | [s] |", "|---|---|"]
+        lines += [f"| {k} | {v:.3g} |" for k, v in res["build_s"].items()]
     if res["agreement"]:
-        ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items() if isinstance(v, dict))
+        ag = ", ".join(f"{k}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items()
+                       if isinstance(v, dict) and not k.startswith("compiled"))
         lines += ["", f"Pinocchio vs. sympy reference, accelerations at {N_AGREEMENT} random states, largest "
                       f"relative difference: {ag}."]
+        cg = ", ".join(f"{k.split('/')[-1]}: {v['max_rel_error']:.1e}" for k, v in res["agreement"].items()
+                       if isinstance(v, dict) and k.startswith("compiled"))
+        if cg:
+            lines += ["", f"Compiled vs. numpy backend, accelerations at {N_AGREEMENT} random states, largest "
+                          f"relative difference: {cg}."]
     for k, v in res.get("notes", {}).items():
         if "not built" in v or "unavailable" in v:
             lines.append(f"\nNote ({k}): {v}")

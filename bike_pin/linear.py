@@ -5,12 +5,20 @@
 spinning at ``psi_r_dot = -v / R_rw``).  ``K0`` includes gravity.
 
 The matrices are derived from the nonlinear reduced dynamics (Eq. 9):
-``M = M~`` at upright; the residual ``r = C~ + N~`` is differentiated by
-central differences with one Richardson extrapolation (error O(h^4)); every
-perturbed configuration is completed by Newton's method on the holonomic
-constraints.  ``C~`` is exactly quadratic and ``N~`` independent of the
-speeds, so ``C1 = dC~/dv`` and ``K2 = dC~/dq`` at ``v = 1 m/s`` and
-``K0 = dN~/dq`` hold exactly.
+``M = M~`` at upright and ``B = B~``; ``C~`` is exactly quadratic and ``N~``
+independent of the speeds, so ``C1 = dC~/dv`` and ``K2 = dC~/dq`` at
+``v = 1 m/s`` and ``K0 = dN~/dq`` hold exactly.  Two routes differentiate
+the residual ``C~ + N~`` along the constraint manifold:
+
+* ``"exact"`` (compiled backend): CasADi's algorithmic derivatives of the
+  generated expressions (:func:`bike_pin.compiled.casadi_functions`); the
+  dependent coordinates follow the independent ones through the implicit
+  function theorem on the holonomic constraints,
+  ``dq_dep/dq_d = -(df/dq_dep)^{-1} df/dq_d``;
+* ``"finite-difference"``: central differences with one Richardson
+  extrapolation (error O(h^4)); every perturbed configuration is completed
+  by Newton's method on the holonomic constraints.  Kept as the
+  cross-check of the exact route and for the numpy backend.
 
 Sign conventions (seed frame, x forward, y left, z up): positive roll
 ``phi_r`` and lean ``rho`` tilt to the left; positive steer ``delta`` turns
@@ -124,7 +132,12 @@ def _speeds(model: BicycleModel, speed: float) -> np.ndarray:
     return v
 
 
-def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP) -> LinearModel:
+#: Routes of :func:`linearize`.
+LINEARIZATION_METHODS = ("exact", "finite-difference")
+
+
+def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP,
+              method: Optional[str] = None) -> LinearModel:
     """Eq. 10 about upright straight-ahead motion, from the nonlinear model.
 
     Parameters
@@ -134,7 +147,9 @@ def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP) ->
         Unused by the matrices (they are speed independent); accepted so that
         ``linearize(model, v).eigenvalues(v)`` reads naturally.  Must be finite.
     step : float
-        Finite-difference step [rad].
+        Finite-difference step [rad] (``method="finite-difference"``).
+    method : {"exact", "finite-difference"}, optional
+        Default: exact where the model has the compiled backend.
 
     Returns
     -------
@@ -142,6 +157,12 @@ def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP) ->
     """
     if not np.isfinite(speed):
         raise ModelError(f"speed must be finite, got {speed!r}")
+    if method is None:
+        method = "exact" if model.compiled is not None else "finite-difference"
+    if method not in LINEARIZATION_METHODS:
+        raise ModelError(f"unknown linearization method {method!r}; valid: {', '.join(LINEARIZATION_METHODS)}")
+    if method == "exact":
+        return _linearize_exact(model)
     data = model.create_data()
     q0 = reference_configuration(model)
     n = model.n_speeds
@@ -185,6 +206,34 @@ def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP) ->
         # C~ is a quadratic form in v: the central difference is exact
         C1[:, j] = central(at_v, j, 1e-2)
     return LinearModel(names=model.v_names, M=M, C1=C1, K0=K0, K2=K2, B=B, tau_names=model.tau_names)
+
+
+def _linearize_exact(model: BicycleModel) -> LinearModel:
+    """Eq. 10 from the algorithmic derivatives of the compiled expressions."""
+    if model.compiled is None:
+        raise ModelError("the exact linearization needs the compiled backend (build_model(..., backend='compiled'))")
+    import casadi as ca
+
+    from .kinematics import DEPENDENT_CONFIG
+
+    fns = model.compiled.casadi_functions()
+    nq, n = model.nq, model.n_speeds
+    qs, vs = ca.MX.sym("q", nq), ca.MX.sym("v", n)
+    _, Mt, bias, Bt = fns.terms(qs, vs)
+    r, _ = fns.holonomic(qs)
+    lin = ca.Function("lin", [qs, vs], [Mt, Bt, ca.jacobian(bias, qs), ca.jacobian(bias, vs), ca.jacobian(r, qs)])
+    q0 = reference_configuration(model)
+    v1 = _speeds(model, 1.0)
+    M, B, Jq0, _, Jr = (np.array(x) for x in lin(q0, np.zeros(n)))
+    _, _, Jq1, Jv1, _ = (np.array(x) for x in lin(q0, v1))
+    # q(q_d) on the manifold: dq_dep/dq_d = -(df/dq_dep)^{-1} df/dq_d, the rest fixed
+    dep = [model.idx[c] for c in DEPENDENT_CONFIG]
+    Q = np.zeros((nq, n))
+    Q[model.idx_d, np.arange(n)] = 1.0
+    Q[dep] = -np.linalg.solve(Jr[:, dep], Jr[:, model.idx_d])
+    K0 = Jq0 @ Q
+    K2 = Jq1 @ Q - K0
+    return LinearModel(names=model.v_names, M=M, C1=Jv1, K0=K0, K2=K2, B=B, tau_names=model.tau_names)
 
 
 def eigenvalue_sweep(lin: LinearModel, speeds: Sequence[float], include_cyclic: bool = False) -> np.ndarray:

@@ -115,14 +115,13 @@ class CompiledBackend:
         self.ext.set_constants(float(self.tol_per_m), float(SINGULAR_INVERSE))
         self._ny = nq + ns
         self._state_len = 2 * self._ny + ns * nt + 1
+        # layout of state()'s buffer: [q | v | qdot | E | F (column-major) | diagnostic]
+        self._nf = ns * nt
+        self._e0 = self._ny + nq
+        self._f0 = self._e0 + ns
         self._functions = None
 
     # -- hot path ------------------------------------------------------------------
-    def _views(self, model, out, q_at, qdot_at):
-        ns, nt = self.ns, self.nt
-        e0 = qdot_at + self.nq
-        return (out[qdot_at:e0], out[e0:e0 + ns], out[e0 + ns:e0 + ns + ns * nt].reshape(nt, ns).T)
-
     def state(self, model, y: np.ndarray, tol: float):
         """Project ``q = y[:nq]`` and evaluate ``(qdot, E, F)`` there: one C call.
 
@@ -134,14 +133,16 @@ class CompiledBackend:
         correction : float
             ``max |q - y[:nq]|`` [m, rad].
         """
+        if not y.flags.c_contiguous:  # implicit integrators pass columns of their work arrays
+            y = np.ascontiguousarray(y)
         out = np.empty(self._state_len)
         status = self.ext.state(y, self.p, tol, out)
         if status:
             self._raise(model, status, out[-1], out[: self.nq])
-        nq, ny = self.nq, self._ny
+        nq, ny, e0, f0 = self.nq, self._ny, self._e0, self._f0
         q, v = out[:nq], out[nq:ny]
-        qdot, E, F = self._views(model, out, 0, ny)
-        return q, v, CompiledTerms(model, q, v, qdot, E, F), float(out[-1])
+        F = out[f0:f0 + self._nf].reshape(self.nt, self.ns).T
+        return q, v, CompiledTerms(model, q, v, out[ny:e0], out[e0:f0], F), out[-1]
 
     def reduced_terms(self, model, q: np.ndarray, v: np.ndarray) -> CompiledTerms:
         q = np.ascontiguousarray(q, dtype=float)
@@ -150,8 +151,9 @@ class CompiledBackend:
         status = self.ext.step(q, v, self.p, out)
         if status:
             self._raise(model, status, out[-1], q)
-        qdot, E, F = self._views(model, out, 0, 0)
-        return CompiledTerms(model, q, v, qdot, E, F)
+        nq, ns = self.nq, self.ns
+        F = out[nq + ns:nq + ns + self._nf].reshape(self.nt, ns).T
+        return CompiledTerms(model, q, v, out[:nq], out[nq:nq + ns], F)
 
     def project(self, model, q: np.ndarray, tol: float, max_iter: int, polish: bool) -> np.ndarray:
         out = np.empty(self.nq + 1)

@@ -8,7 +8,7 @@
 //   <out>/gen_jac.c   C code of bp_jac (compiled apart: it is the large one)
 //   <out>/<name>.casadi  the same Functions serialized, plus "terms" (for the linearization).
 // The math is that of bike_pin.nullspace / bike_pin.dynamics (fast path), written once on SX:
-//   A(q) from the two frame Jacobians and the closed-form rolling rows; X = A_k^{-1} [A_d | I];
+//   A(q) from the two frame Jacobians and the closed-form rolling rows; X = A_k^{-1} A_d;
 //   Gamma = [I; -X_d]; exact drift from frame accelerations at zero joint acceleration;
 //   c_k = -A_k^{-1} drift; M (CRBA), h (RNEA at zero acceleration);
 //   M~ = Gamma^T M Gamma, bias = Gamma^T (h + M c), B~ = Gamma[tau]^T; (E, F) by Cholesky of M~.
@@ -210,18 +210,16 @@ static Reduced reduced_dynamics(const Spec & s, const ::casadi::SX & q, const ::
   A(6, ipsr) = s.radius_rear * sin(qp[ithr]);
   A(7, ipsf) = s.radius_front * cos(qp[ithf]);
   A(8, ipsf) = s.radius_front * sin(qp[ithf]);
-  // 2. X = A_k^{-1} [A_d | I]: one symbolic factorization for Gamma and the drift correction
+  // 2. X = A_k^{-1} A_d (Gamma's dependent rows); the drift correction below solves with the
+  //    same A_k: the common subexpression elimination keeps one factorization for both
   ::casadi::SX Ak = ::casadi::SX(::casadi::Sparsity(9, 9));
   for (int i = 0; i < 9; ++i) for (int j = 0; j < 9; ++j) {
     const ADS & a = A(i, s.k_pin[j]);
     if (!a.is_zero()) Ak(i, j) = a;
   }
-  ::casadi::SX rhs = ::casadi::SX::zeros(9, ns + 9);
-  for (int i = 0; i < 9; ++i) {
-    for (int j = 0; j < ns; ++j) rhs(i, j) = A(i, s.d_pin[j]);
-    rhs(i, ns + i) = 1;
-  }
-  const ::casadi::SX X = ::casadi::SX::solve(Ak, rhs);
+  ::casadi::SX Ad = ::casadi::SX::zeros(9, ns);
+  for (int i = 0; i < 9; ++i) for (int j = 0; j < ns; ++j) Ad(i, j) = A(i, s.d_pin[j]);
+  const ::casadi::SX X = ::casadi::SX::solve(Ak, Ad);
   MatX G = MatX::Zero(nq, ns);
   for (int j = 0; j < ns; ++j) G(s.d_pin[j], j) = ADS(1);
   for (int i = 0; i < 9; ++i) for (int j = 0; j < ns; ++j) G(s.k_pin[i], j) = -X(i, j);
@@ -245,12 +243,11 @@ static Reduced reduced_dynamics(const Spec & s, const ::casadi::SX & q, const ::
   dr[5] = -w * sin(qp[ithr]); dr[6] = w * cos(qp[ithr]);
   w = s.radius_front * vp[ipsf] * vp[ithf];
   dr[7] = -w * sin(qp[ithf]); dr[8] = w * cos(qp[ithf]);
+  ::casadi::SX drs = ::casadi::SX::zeros(9, 1);
+  for (int i = 0; i < 9; ++i) drs(i) = dr[i];
+  const ::casadi::SX ck = ::casadi::SX::solve(Ak, drs);
   VecX c = VecX::Zero(nq);
-  for (int i = 0; i < 9; ++i) {
-    ADS ck = 0;
-    for (int k = 0; k < 9; ++k) ck += X(i, ns + k) * dr[k];
-    c[s.k_pin[i]] = -ck;
-  }
+  for (int i = 0; i < 9; ++i) c[s.k_pin[i]] = -ck(i);
   // 4. tree dynamics: M (CRBA, upper triangle) and h = C q_dot + g
   crba(model, data, qp, Convention::WORLD);
   MatX M(nq, nq);
@@ -297,7 +294,7 @@ static Reduced reduced_dynamics(const Spec & s, const ::casadi::SX & q, const ::
   out.M_tilde = to_sx(Mt);
   out.bias = to_sx(bias);
   out.B_tilde = to_sx(Bt);
-  // the numpy path's singularity test: max |A_k^{-1} [A_d | I]|
+  // singularity test (the numpy path uses max |A_k^{-1} [A_d | I]|; Gamma's rows blow up alike)
   out.xmax = ::casadi::SX::mmax(fabs(X));
   return out;
 }
