@@ -294,7 +294,7 @@ IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
 
 def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float = None, *,
              segments: Optional[Sequence[Segment]] = None, law=None, method: str = "DOP853",
-             rtol: float = 1e-9, atol: float = 1e-10, max_step: float = np.inf, dt_out: float = 0.01,
+             rtol: float = 1e-9, atol: float = 1e-10, max_step: float = 0.05, dt_out: float = 0.01,
              fall_angle: float = FALL_ANGLE, events: Sequence[TerminalEvent] = (),
              progress: Optional[Callable[[float, float], None]] = None,
              meta: Optional[dict] = None) -> SimulationResult:
@@ -316,10 +316,12 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
     method : str
         A key of :data:`METHODS`.
     rtol, atol, max_step : float
-        Passed to the SciPy solver.  No step limit by default: the error
-        control alone sets the steps (a limit of 0.05 s cost 15 % more
-        evaluations of the seed propulsion run and changed its final speed
-        by 2e-12 relative).
+        Passed to the SciPy solver.  ``max_step=np.inf`` saves 15 % of the
+        evaluations of the seed propulsion run (final speed changed by
+        2e-12 relative) but lets the trial stages of long steps reach
+        far-off states: an unstable run's steps then probe steer angles past
+        90 degrees, where ``A_k`` is nearly singular; the 0.05 s default
+        keeps the trial states near the trajectory.
     dt_out : float
         Output sampling period [s].
     fall_angle : float

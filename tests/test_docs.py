@@ -10,7 +10,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: Numbers at round-off level (|x| < 1e-8 in scientific notation: residuals, agreement of two
 #: routes) depend on the machine's BLAS kernels, not on the physics; compared as a class.
-_ROUNDOFF = re.compile(r"[+-]?\d(\.\d+)?e-(0[89]|[1-9]\d)")
+#: An exact zero (the exact linearization's differences) belongs to the same class.
+_ROUNDOFF = re.compile(r"[+-]?\d(\.\d+)?e-(0[89]|[1-9]\d)|[+-]?0(\.0+)?e[+-]00")
 
 
 def normalized(text: str) -> str:
@@ -33,8 +34,8 @@ def test_docs_figures_exist():
 
 
 def test_normalization_keeps_physics_numbers():
-    assert normalized("drift 1.2e-12, speed 4.2923825, gain 5.6e-05, 3e-09") == \
-        "drift <round-off>, speed 4.2923825, gain 5.6e-05, <round-off>"
+    assert normalized("drift 1.2e-12, speed 4.2923825, gain 5.6e-05, 3e-09, 0.00e+00, 1.0e+00") == \
+        "drift <round-off>, speed 4.2923825, gain 5.6e-05, <round-off>, <round-off>, 1.0e+00"
 
 
 def test_readme_generated_blocks_filled():

@@ -54,19 +54,25 @@ class CompiledTerms:
     state (exact, slower; not on the hot path).
     """
 
-    __slots__ = ("model", "q", "v", "qdot", "E", "F", "_reference")
+    __slots__ = ("model", "q", "v", "qdot", "E", "F_T", "_reference")
 
-    def __init__(self, model, q, v, qdot, E, F):
-        self.model, self.q, self.v, self.qdot, self.E, self.F = model, q, v, qdot, E, F
+    def __init__(self, model, q, v, qdot, E, F_T):
+        # F_T: F transposed, C-contiguous (the generated code writes F column by column)
+        self.model, self.q, self.v, self.qdot, self.E, self.F_T = model, q, v, qdot, E, F_T
         self._reference = None
+
+    @property
+    def F(self) -> np.ndarray:
+        """``F``, shape (n_speeds, n_tau)."""
+        return self.F_T.T
 
     def affine(self):
         """``(E, F)``, shapes (n_speeds,), (n_speeds, n_tau)."""
-        return self.E, self.F
+        return self.E, self.F_T.T
 
     def accelerations(self, tau: np.ndarray) -> np.ndarray:
         """``v_dot = E + F tau``, shape (n_speeds,)."""
-        return self.E + self.F @ tau
+        return self.E + tau @ self.F_T
 
     def __getattr__(self, name):
         if name.startswith("__"):
@@ -141,8 +147,8 @@ class CompiledBackend:
             self._raise(model, status, out[-1], out[: self.nq])
         nq, ny, e0, f0 = self.nq, self._ny, self._e0, self._f0
         q, v = out[:nq], out[nq:ny]
-        F = out[f0:f0 + self._nf].reshape(self.nt, self.ns).T
-        return q, v, CompiledTerms(model, q, v, out[ny:e0], out[e0:f0], F), out[-1]
+        F_T = out[f0:f0 + self._nf].reshape(self.nt, self.ns)
+        return q, v, CompiledTerms(model, q, v, out[ny:e0], out[e0:f0], F_T), out[-1]
 
     def reduced_terms(self, model, q: np.ndarray, v: np.ndarray) -> CompiledTerms:
         q = np.ascontiguousarray(q, dtype=float)
@@ -152,8 +158,8 @@ class CompiledBackend:
         if status:
             self._raise(model, status, out[-1], q)
         nq, ns = self.nq, self.ns
-        F = out[nq + ns:nq + ns + self._nf].reshape(self.nt, ns).T
-        return CompiledTerms(model, q, v, out[:nq], out[nq:nq + ns], F)
+        F_T = out[nq + ns:nq + ns + self._nf].reshape(self.nt, ns)
+        return CompiledTerms(model, q, v, out[:nq], out[nq:nq + ns], F_T)
 
     def project(self, model, q: np.ndarray, tol: float, max_iter: int, polish: bool) -> np.ndarray:
         out = np.empty(self.nq + 1)
