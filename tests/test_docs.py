@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parent.parent
 #: Numbers at round-off level (|x| < 1e-8 in scientific notation: residuals, agreement of two
 #: routes) depend on the machine's BLAS kernels, not on the physics; compared as a class.
 #: An exact zero (the exact linearization's differences) belongs to the same class.
-_ROUNDOFF = re.compile(r"[+-]?\d(\.\d+)?e-(0[89]|[1-9]\d)|[+-]?0(\.0+)?e[+-]00")
+_ROUNDOFF = re.compile(r"[+-]?\d(\.\d+)?e-(0[89]|[1-9]\d)|(?<![\d.])[+-]?0(\.0+)?e[+-]00")
 
 
 def normalized(text: str) -> str:
