@@ -128,6 +128,18 @@ class ReducedTerms:
             return E + F @ tau
         return self._solve(self.B_tilde @ tau - self.bias_tilde)
 
+    def derivative(self, tau: np.ndarray) -> np.ndarray:
+        """``(q_dot, v_dot, P)``, shape (nq + n_speeds + 1,): the integrator's state derivative.
+
+        ``P = tau . q_dot`` of the actuated coordinates is the inputs' power [W].
+        """
+        nq, n = len(self.qdot), len(self.v)
+        out = np.empty(nq + n + 1)
+        out[:nq] = self.qdot
+        out[nq:nq + n] = self.accelerations(tau)
+        out[nq + n] = tau @ self.qdot[self.model.idx_tau]
+        return out
+
     def affine(self):
         """``(E, F)`` with ``v_dot = E + F tau`` (Eq. 11, 15), shapes (n_speeds,), (n_speeds, n_tau)."""
         if self._EF is None:

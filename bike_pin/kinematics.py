@@ -277,3 +277,10 @@ def complete_configuration(model: BicycleModel, data: BicycleData, *, x_r: float
     if q_guess is None:
         q = _initial_guess(model, q)
     return project_configuration(model, data, q, tol=tol)
+
+
+def max_holonomic_residual(model: BicycleModel, data: BicycleData, q: np.ndarray) -> float:
+    """``max |f(q)|`` [m, -] (:func:`holonomic_residual`; in generated C with the compiled backend)."""
+    if model.compiled is not None:
+        return model.compiled.residual(q)
+    return float(np.max(np.abs(holonomic_residual(model, data, q))))

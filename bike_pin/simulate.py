@@ -27,7 +27,7 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from .dynamics import energy, projected_state, reduced_terms, rhs_jacobian
-from .kinematics import HOLONOMIC_TOL, holonomic_residual, project_configuration
+from .kinematics import HOLONOMIC_TOL, max_holonomic_residual, project_configuration
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
 
@@ -261,13 +261,9 @@ class _Rhs:
     def __call__(self, t, y):
         self.nfev += 1
         _, _, terms, tau = self.state(t, y)
-        n, ny = self.n, self.ny
-        out = np.empty(ny + 1)
-        out[:n] = terms.qdot
-        out[n:ny] = terms.accelerations(tau)
-        # last state: the work of the inputs, W_dot = tau . q_dot of the actuated coordinates
-        out[ny] = tau @ terms.qdot[self.model.idx_tau]
-        return out
+        # (q_dot, v_dot, W_dot): the last state is the inputs' work, W_dot = tau . q_dot of the
+        # actuated coordinates
+        return terms.derivative(tau)
 
     def jac(self, t, y):
         """``d y_dot / d y`` for the implicit integrators (Radau, BDF, LSODA).
@@ -475,7 +471,7 @@ def _collect(model: BicycleModel, ts, ys, laws) -> dict:
         out["work"][i] = y[-1]
         tau = np.zeros(model.n_tau) if law is None else np.asarray(law(t, q, v, terms), dtype=float)
         out["q"][i], out["v"][i], out["qdot"][i], out["tau"][i] = q, v, terms.qdot, tau
-        out["hol"][i] = float(np.max(np.abs(holonomic_residual(model, data, q))))
+        out["hol"][i] = max_holonomic_residual(model, data, q)
         out["energy"][i] = energy(model, data, q, terms.qdot)
     out["nh"] = _rolling_residual(model, out["q"], out["qdot"])
     return out

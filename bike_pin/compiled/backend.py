@@ -54,12 +54,21 @@ class CompiledTerms:
     state (exact, slower; not on the hot path).
     """
 
-    __slots__ = ("model", "q", "v", "qdot", "E", "F_T", "_reference")
+    __slots__ = ("model", "q", "v", "qdot", "E", "F_T", "_buf", "_off", "_reference")
 
-    def __init__(self, model, q, v, qdot, E, F_T):
-        # F_T: F transposed, C-contiguous (the generated code writes F column by column)
+    def __init__(self, model, q, v, qdot, E, F_T, buf, off):
+        # F_T: F transposed, C-contiguous (the generated code writes F column by column);
+        # buf[off:] = [qdot | E | F] is the evaluation's buffer, which deriv() reads in C
         self.model, self.q, self.v, self.qdot, self.E, self.F_T = model, q, v, qdot, E, F_T
+        self._buf, self._off = buf, off
         self._reference = None
+
+    def derivative(self, tau: np.ndarray) -> np.ndarray:
+        """``(q_dot, v_dot, P)``, shape (nq + n_speeds + 1,), ``P`` the inputs' power [W] (one C call)."""
+        m = self.model
+        out = np.empty(m.nq + m.n_speeds + 1)
+        m.compiled.ext.deriv(self._buf, self._off, tau, out)
+        return out
 
     @property
     def F(self) -> np.ndarray:
@@ -148,7 +157,7 @@ class CompiledBackend:
         nq, ny, e0, f0 = self.nq, self._ny, self._e0, self._f0
         q, v = out[:nq], out[nq:ny]
         F_T = out[f0:f0 + self._nf].reshape(self.nt, self.ns)
-        return q, v, CompiledTerms(model, q, v, out[ny:e0], out[e0:f0], F_T), out[-1]
+        return q, v, CompiledTerms(model, q, v, out[ny:e0], out[e0:f0], F_T, out, ny), out[-1]
 
     def reduced_terms(self, model, q: np.ndarray, v: np.ndarray) -> CompiledTerms:
         q = np.ascontiguousarray(q, dtype=float)
@@ -159,7 +168,7 @@ class CompiledBackend:
             self._raise(model, status, out[-1], q)
         nq, ns = self.nq, self.ns
         F_T = out[nq + ns:nq + ns + self._nf].reshape(self.nt, ns)
-        return CompiledTerms(model, q, v, out[:nq], out[nq:nq + ns], F_T)
+        return CompiledTerms(model, q, v, out[:nq], out[nq:nq + ns], F_T, out, 0)
 
     def project(self, model, q: np.ndarray, tol: float, max_iter: int, polish: bool) -> np.ndarray:
         out = np.empty(self.nq + 1)
@@ -196,6 +205,10 @@ class CompiledBackend:
         out = np.empty(30)
         self.ext.hol(np.ascontiguousarray(q, dtype=float), self.p, out)
         return out[:5], out[5:].reshape(5, 5).T
+
+    def residual(self, q: np.ndarray) -> float:
+        """``max |f(q)|`` of the holonomic residual [m, -]."""
+        return self.ext.residual(np.ascontiguousarray(q, dtype=float), self.p)
 
     def rhs(self, q, v, tau) -> np.ndarray:
         """``(qdot, vdot)`` stacked, shape (nq + ns,), at ``(q, v, tau)`` (no projection)."""

@@ -238,8 +238,11 @@ def model_build(spec, tc: Toolchain) -> Path:
         (tmp / "wrapper.c").write_bytes(_source("wrapper.c"))
         idx = spec.text.split("\n")
         fields = {ln.split()[0]: ln.split()[1:] for ln in idx if ln}
+        # the actuated coordinates' seed indices: tau_pin holds Pinocchio indices, seed_of_pin maps them
+        seed_of = {k: int(s) for k, s in enumerate(fields["seed_of_pin"])}
         macros = [f"-DNQ={fields['nq'][0]}", f"-DNS={fields['nq'][2]}", f"-DNT={fields['nq'][4]}",
                   f"-DDEP_INIT={{{','.join(fields['dep'])}}}", f"-DFAR_INIT={{{','.join(fields['shift'])}}}",
+                  f"-DTAU_INIT={{{','.join(str(seed_of[int(k)]) for k in fields['tau_pin'])}}}",
                   f"-DMODNAME={modname}"]
         cc = [tc.cxx, "-x", "c", "-std=c99", *GENERATED_FLAGS, f"-I{tmp}"]
         jobs = [(cc + ["-c", str(tmp / "gen_jac.c"), "-o", str(tmp / "gen_jac.o")], "compiling gen_jac.c"),

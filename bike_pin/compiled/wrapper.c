@@ -29,6 +29,7 @@
 
 static const int DEP[5] = DEP_INIT;     /* seed indices of the dependent coordinates */
 static const int FAR[4] = FAR_INIT;     /* seed indices of x_r, y_r, x_f, y_f */
+static const int TAU[NT] = TAU_INIT;    /* seed indices of the actuated coordinates */
 static double tol_per_m = 0.0;          /* round-off allowance per metre (set_constants) */
 static double singular_inverse = 1e12;  /* bike_pin.nullspace.SINGULAR_INVERSE */
 
@@ -319,6 +320,37 @@ static PyObject * py_jac(PyObject * self, PyObject * const * args, Py_ssize_t na
   Py_RETURN_NONE;
 }
 
+/* deriv(buf, offset, tau, out): the integrator's y_dot from an evaluation buf[offset:] = [qdot | E | F]:
+ * out = [qdot | E + F tau | tau . qdot[TAU]] (the last entry: the inputs' power) */
+static PyObject * py_deriv(PyObject * self, PyObject * const * args, Py_ssize_t nargs) {
+  Py_buffer b[3];
+  const Py_ssize_t sizes[3] = {-1, NT, NY + 1};
+  if (nargs != 4) { PyErr_SetString(PyExc_TypeError, "deriv(buf, offset, tau, out)"); return NULL; }
+  const Py_ssize_t off = PyLong_AsSsize_t(args[1]);
+  if (PyErr_Occurred()) return NULL;
+  PyObject * a[3] = {args[0], args[2], args[3]};
+  if (get_buffers(a, 3, 3, b, sizes, 1) < 0) return NULL;
+  if (off < 0 || (off + NY + NS * NT) * (Py_ssize_t)sizeof(double) > b[0].len) {
+    release(b, 3);
+    PyErr_SetString(PyExc_ValueError, "deriv: offset out of range");
+    return NULL;
+  }
+  const double * src = (const double *)b[0].buf + off, * tau = (const double *)b[1].buf;
+  const double * E = src + NQ, * F = src + NQ + NS;  /* F column-major (NS x NT) */
+  double * o = (double *)b[2].buf;
+  memcpy(o, src, sizeof(double) * NQ);
+  for (int i = 0; i < NS; ++i) {
+    double a_i = E[i];
+    for (int j = 0; j < NT; ++j) a_i += F[j * NS + i] * tau[j];
+    o[NQ + i] = a_i;
+  }
+  double power = 0.0;
+  for (int j = 0; j < NT; ++j) power += tau[j] * src[TAU[j]];
+  o[NY] = power;
+  release(b, 3);
+  Py_RETURN_NONE;
+}
+
 /* hol(q, p, out): out = [r (5) | J_dep (5x5 column-major)] */
 static PyObject * py_hol(PyObject * self, PyObject * const * args, Py_ssize_t nargs) {
   Py_buffer b[3];
@@ -331,6 +363,20 @@ static PyObject * py_hol(PyObject * self, PyObject * const * args, Py_ssize_t na
   eval_hol((const double *)b[0].buf, (const double *)b[1].buf, o, o + 5);
   release(b, 3);
   Py_RETURN_NONE;
+}
+
+/* residual(q, p) -> max |f(q)| of the holonomic residual */
+static PyObject * py_residual(PyObject * self, PyObject * const * args, Py_ssize_t nargs) {
+  Py_buffer b[2];
+  const Py_ssize_t sizes[2] = {NQ, -1};
+  if (nargs != 2 || get_buffers(args, nargs, 2, b, sizes, 0) < 0) {
+    if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "residual(q, p)");
+    return NULL;
+  }
+  double r[5];
+  eval_res((const double *)b[0].buf, (const double *)b[1].buf, r);
+  release(b, 2);
+  return PyFloat_FromDouble(maxabs(r, 5));
 }
 
 /* energy(q, qdot, p) -> float [J] */
@@ -355,8 +401,10 @@ static PyMethodDef methods[] = {
   {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL, "step(q, v, p, out) -> status"},
   {"project", (PyCFunction)(void (*)(void))py_project, METH_FASTCALL, "project(q, p, tol, max_iter, polish, out) -> status"},
   {"rhs", (PyCFunction)(void (*)(void))py_rhs, METH_FASTCALL, "rhs(q, v, tau, p, out)"},
+  {"deriv", (PyCFunction)(void (*)(void))py_deriv, METH_FASTCALL, "deriv(buf, offset, tau, out)"},
   {"jac", (PyCFunction)(void (*)(void))py_jac, METH_FASTCALL, "jac(q, v, tau, p, out)"},
   {"hol", (PyCFunction)(void (*)(void))py_hol, METH_FASTCALL, "hol(q, p, out)"},
+  {"residual", (PyCFunction)(void (*)(void))py_residual, METH_FASTCALL, "residual(q, p) -> max |f(q)|"},
   {"energy", (PyCFunction)(void (*)(void))py_energy, METH_FASTCALL, "energy(q, qdot, p) -> float"},
   {NULL, NULL, 0, NULL}};
 
