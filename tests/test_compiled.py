@@ -328,3 +328,28 @@ def test_concurrent_builds_do_not_collide(models, tmp_path):
     # the published build loads and agrees with the one of this session
     d = Path(dirs.pop())
     assert json.loads((d / "build.json").read_text())["kind"] == "model"
+
+
+def test_compiled_model_pickles(pairs):
+    import pickle
+
+    mc, mn = pairs["seed"]
+    m2 = pickle.loads(pickle.dumps(mc))
+    assert m2.backend == "compiled"
+    q, v, tau = random_state(mn, mn.create_data(), np.random.default_rng(12))
+    np.testing.assert_array_equal(bike_pin.forward_dynamics(m2, m2.create_data(), q, v, tau),
+                                  bike_pin.forward_dynamics(mc, mc.create_data(), q, v, tau))
+
+
+def test_projection_tolerance_law_is_that_of_the_numpy_path(pairs):
+    from bike_pin.kinematics import HOLONOMIC_TOL, residual_tolerance
+
+    mc, _ = pairs["seed"]
+    a, b = mc.compiled.tol_per_m, mc.compiled.tol_per_spacing
+    for far in (0.0, 3.7, 999.0, 5000.0, 1.3e5):
+        q = np.zeros(mc.nq)
+        q[mc.idx["x_r"]] = far
+        q[mc.idx["y_f"]] = -0.5 * far
+        want = residual_tolerance(mc, q, HOLONOMIC_TOL)
+        got = HOLONOMIC_TOL + a * far + b * float(np.spacing(far))
+        assert got == pytest.approx(want, rel=1e-12, abs=1e-30)

@@ -83,6 +83,8 @@ class CompiledTerms:
         """``v_dot = E + F tau``, shape (n_speeds,)."""
         return self.E + tau @ self.F_T
 
+    accelerations_unchecked = accelerations
+
     def __getattr__(self, name):
         if name.startswith("__"):
             raise AttributeError(name)
@@ -91,6 +93,22 @@ class CompiledTerms:
 
             self._reference = numpy_reduced_terms(self.model, self.model.create_data(), self.q, self.v)
         return getattr(self._reference, name)
+
+
+def _tolerance_law(model, residual_tolerance, tol0):
+    """``(a, b)`` with ``residual_tolerance(q) = tol + a * far + b * spacing(far)``, read off the numpy rule.
+
+    Probed at 1024 m and 1536 m, where the float spacing is the same (2^-42 m): the
+    difference gives ``a``, the rest ``b``; the C projection then uses the same rule.
+    """
+    vals = []
+    for far in (1024.0, 1536.0):
+        q = np.zeros(model.nq)
+        q[model.idx["x_r"]] = q[model.idx["x_f"]] = far
+        vals.append(residual_tolerance(model, q, tol0) - tol0)
+    a = (vals[1] - vals[0]) / 512.0
+    b = (vals[0] - a * 1024.0) / float(np.spacing(1024.0))
+    return float(a), float(b)
 
 
 class CompiledBackend:
@@ -121,13 +139,8 @@ class CompiledBackend:
         if (self.ext.nq, self.ext.ns, self.ext.nt) != (nq, ns, nt):
             raise _build.BuildError("compiled extension does not match the model's dimensions")
         self.nq, self.ns, self.nt = nq, ns, nt
-        # the projection's tolerance grows like residual_tolerance (affine in the distance)
-        q0 = np.zeros(nq)
-        q1 = q0.copy()
-        q1[model.idx["x_r"]] = 1000.0
-        self.tol_per_m = (residual_tolerance(model, q1, HOLONOMIC_TOL)
-                          - residual_tolerance(model, q0, HOLONOMIC_TOL)) / 1000.0
-        self.ext.set_constants(float(self.tol_per_m), float(SINGULAR_INVERSE))
+        self.tol_per_m, self.tol_per_spacing = _tolerance_law(model, residual_tolerance, HOLONOMIC_TOL)
+        self.ext.set_constants(self.tol_per_m, self.tol_per_spacing, float(SINGULAR_INVERSE))
         self._ny = nq + ns
         self._state_len = 2 * self._ny + ns * nt + 1
         # layout of state()'s buffer: [q | v | qdot | E | F (column-major) | diagnostic]
@@ -135,6 +148,20 @@ class CompiledBackend:
         self._e0 = self._ny + nq
         self._f0 = self._e0 + ns
         self._functions = None
+
+    def __getstate__(self):
+        # pickled (e.g. to sweep workers) without the extension module: reloaded from the cache
+        state = self.__dict__.copy()
+        state.pop("ext")
+        state["_functions"] = None
+        return state
+
+    def __setstate__(self, state):
+        from ..nullspace import SINGULAR_INVERSE
+
+        self.__dict__.update(state)
+        self.ext = _load_extension(self.directory, self.info)
+        self.ext.set_constants(self.tol_per_m, self.tol_per_spacing, float(SINGULAR_INVERSE))
 
     # -- hot path ------------------------------------------------------------------
     def state(self, model, y: np.ndarray, tol: float):

@@ -8,7 +8,8 @@
  * Thread safety: one static work area, used while the GIL is held (never released here).
  *
  * The Newton projection is bike_pin.kinematics.project_configuration line by line:
- * tolerance tol + TOL_PER_M * max(|x_r|, |y_r|, |x_f|, |y_f|), step halving down to 1e-4,
+ * tolerance as kinematics.residual_tolerance, tol + a * far + b * spacing(far) with
+ * far = max(|x_r|, |y_r|, |x_f|, |y_f|) (a, b set at load time), step halving down to 1e-4,
  * a step is accepted only if it lowers max|f|, LU with partial pivoting for the 5x5 solve.
  */
 #define PY_SSIZE_T_CLEAN
@@ -30,7 +31,8 @@
 static const int DEP[5] = DEP_INIT;     /* seed indices of the dependent coordinates */
 static const int FAR[4] = FAR_INIT;     /* seed indices of x_r, y_r, x_f, y_f */
 static const int TAU[NT] = TAU_INIT;    /* seed indices of the actuated coordinates */
-static double tol_per_m = 0.0;          /* round-off allowance per metre (set_constants) */
+static double tol_per_m = 0.0;          /* allowance per metre from the origin (set_constants) */
+static double tol_per_spacing = 0.0;    /* allowance per float spacing at that distance (set_constants) */
 static double singular_inverse = 1e12;  /* bike_pin.nullspace.SINGULAR_INVERSE */
 
 static const casadi_real ** arg_;
@@ -150,7 +152,7 @@ static int solve5(const double * J, double * b) {
 static int project(double * q, const double * p, double tol, int max_iter, int polish, double * err_out) {
   double far = 0.0;
   for (int k = 0; k < 4; ++k) far = fmax(far, fabs(q[FAR[k]]));
-  tol += tol_per_m * far;
+  tol += tol_per_m * far + tol_per_spacing * (nextafter(far, INFINITY) - far);
   double r[5], J[25], rt[5], qt[NQ], step[5];
   eval_res(q, p, r);
   double err = maxabs(r, 5);
@@ -207,11 +209,15 @@ static int step_status(double xmax, const double * out) {
 
 /* ---- Python functions ------------------------------------------------------------------ */
 
-/* set_constants(tol_per_m, singular_inverse) */
+/* set_constants(tol_per_m, tol_per_spacing, singular_inverse) */
 static PyObject * py_set_constants(PyObject * self, PyObject * const * args, Py_ssize_t nargs) {
-  if (nargs != 2) { PyErr_SetString(PyExc_TypeError, "set_constants(tol_per_m, singular_inverse)"); return NULL; }
+  if (nargs != 3) {
+    PyErr_SetString(PyExc_TypeError, "set_constants(tol_per_m, tol_per_spacing, singular_inverse)");
+    return NULL;
+  }
   tol_per_m = PyFloat_AsDouble(args[0]);
-  singular_inverse = PyFloat_AsDouble(args[1]);
+  tol_per_spacing = PyFloat_AsDouble(args[1]);
+  singular_inverse = PyFloat_AsDouble(args[2]);
   if (PyErr_Occurred()) return NULL;
   Py_RETURN_NONE;
 }
@@ -396,7 +402,8 @@ static PyObject * py_energy(PyObject * self, PyObject * const * args, Py_ssize_t
 }
 
 static PyMethodDef methods[] = {
-  {"set_constants", (PyCFunction)(void (*)(void))py_set_constants, METH_FASTCALL, "set_constants(tol_per_m, singular_inverse)"},
+  {"set_constants", (PyCFunction)(void (*)(void))py_set_constants, METH_FASTCALL,
+   "set_constants(tol_per_m, tol_per_spacing, singular_inverse)"},
   {"state", (PyCFunction)(void (*)(void))py_state, METH_FASTCALL, "state(y, p, tol, out) -> status"},
   {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL, "step(q, v, p, out) -> status"},
   {"project", (PyCFunction)(void (*)(void))py_project, METH_FASTCALL, "project(q, p, tol, max_iter, polish, out) -> status"},
