@@ -247,7 +247,7 @@ def cmd_sweep(args) -> int:
     try:
         table = sweep(args.scenario, args.params, grid=grid, samples=args.samples, seed=args.seed,
                       ranges=ranges, fixed=fixed, out=args.out, workers=args.workers, scheduler=args.scheduler,
-                      progress=show)
+                      progress=show, backend=getattr(args, "backend", None))
     except KeyboardInterrupt:
         n = len(load_table(args.out))
         print(f"bike-pin: interrupted; {n} finished points are stored in {args.out}: "
@@ -302,7 +302,8 @@ def cmd_gait_maps(args) -> int:
     from .studies.gait_maps import generate
 
     return generate(args.out, resolution=args.resolution, workers=args.workers, scheduler=args.scheduler,
-                    cache=args.cache, real_params=args.real_params, quiet=args.quiet)
+                    cache=args.cache, real_params=args.real_params, quiet=args.quiet,
+                    backend=getattr(args, "backend", None))
 
 
 def cmd_reproduce(args) -> int:
@@ -439,7 +440,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="one JSON object: points, computed, resumed, failed, wall_s, table")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     scenarios.add_arguments(sp, _finite_float)
-    sp.set_defaults(func=cmd_sweep)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_sweep))
 
     sp = sub.add_parser("gait-maps", help="regenerate docs/gait_maps.md and its figures (sweeps on Dask)")
     sp.add_argument("--out", default="docs", help="output directory (default: %(default)s)")
@@ -451,7 +453,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--real-params", default=None,
                     help="parameter set of the real bicycle with a leaning rider (preset or TOML file)")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_gait_maps)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_gait_maps))
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")

@@ -322,7 +322,7 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
 
 
 def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, scheduler: Optional[str] = None,
-             cache=None, real_params=None, quiet: bool = False) -> int:
+             cache=None, real_params=None, quiet: bool = False, backend: Optional[str] = None) -> int:
     """Run the sweeps, draw the maps into ``out`` and write ``out/gait_maps.md``; exit status 0.
 
     Parameters
@@ -338,6 +338,8 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     real_params : str or BicycleParams, optional
         A real bicycle with a leaning rider (spec or parameter set): its maps
         and best gait are added to the page.
+    backend : {"compiled", "numpy"}, optional
+        Dynamics backend of the workers' models (default: theirs).
     """
     from .sweep import SweepError, _start_client
 
@@ -356,7 +358,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     try:
         for m in maps:
             t = sweep("propulsion", [m["params"]], grid=m["grid"], fixed=m["fixed"], out=cache, client=client,
-                      progress=show)
+                      progress=show, backend=backend)
             if t.attrs["summary"]["lost"]:
                 raise SweepError(f"{t.attrs['summary']['lost']} points of {m['id']} were lost; rerun to compute them")
             tables[m["id"]] = t

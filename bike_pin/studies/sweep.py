@@ -259,10 +259,11 @@ class Point:
     pset: ParamSet
     explicit: dict   # the settings passed to the scenario
     settings: dict   # every option of the scenario, defaults filled in
+    backend: Optional[str] = None  # dynamics backend of the model (None: the worker's default); not in the key
 
 
 def make_points(scenario: str, psets: Sequence[ParamSet], variations: Sequence[dict],
-                fixed: Optional[Mapping] = None) -> List[Point]:
+                fixed: Optional[Mapping] = None, backend: Optional[str] = None) -> List[Point]:
     """The product of parameter sets and setting variations, with the ``fixed`` settings."""
     options = scenario_options(scenario)
     checked: Dict[tuple, object] = {}
@@ -290,7 +291,7 @@ def make_points(scenario: str, psets: Sequence[ParamSet], variations: Sequence[d
             if key in seen:
                 continue
             seen.add(key)
-            pts.append(Point(key, scenario, ps, explicit, full))
+            pts.append(Point(key, scenario, ps, explicit, full, backend))
     if len(pts) > MAX_POINTS:
         raise SweepError(f"the sweep has {len(pts)} points; at most {MAX_POINTS}")
     return pts
@@ -339,14 +340,17 @@ class ModelCache(WorkerPlugin):
                 self.critical[pset.key] = None
         return self.critical[pset.key]
 
-    def model(self, pset: ParamSet):
-        m = self.models.get(pset.key)
+    def model(self, pset: ParamSet, backend: Optional[str] = None):
+        """The model of ``pset`` with ``backend`` (None: the default of :func:`bike_pin.model.build_model`)."""
+        key = (pset.key, backend)
+        m = self.models.get(key)
         if m is None:
             from ..model import build_model
             from ..params import params_from_dict
 
-            m = build_model(params_from_dict(pset.data, name=pset.name))
-            self.models[pset.key] = m
+            params = params_from_dict(pset.data, name=pset.name)
+            m = build_model(params) if backend is None else build_model(params, backend=backend)
+            self.models[key] = m
             self.builds += 1
         return m
 
@@ -372,7 +376,7 @@ def run_point(point: Point, cache: Optional[ModelCache] = None) -> dict:
     cache = cache if cache is not None else _worker_cache()
     wall0 = time.perf_counter()
     try:
-        model = cache.model(point.pset)
+        model = cache.model(point.pset, point.backend)
         res, summary = scenarios.run(point.scenario, model, **point.explicit)
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
         return _row(point, {"status": "error", "message": f"{type(exc).__name__}: {exc}",
@@ -430,6 +434,7 @@ def _outcome(model, res, s, point, wall, v_c=None) -> dict:
                            and ("speed_at_switch" not in s
                                 or (sw is not None and (v_c is None or sw > v_c)))),
         "rhs_evaluations": int(res.rhs_evaluations),
+        "backend": str(getattr(model, "backend", "numpy")),
         "wall_s": float(wall),
     }
     return out
@@ -442,7 +447,7 @@ RESULT_COLUMNS = {
     "peak_tau_delta": float, "peak_tau_rho": float, "rms_tau_delta_gait": float, "rms_tau_rho_gait": float,
     "work_inputs": float, "energy_balance_error": float, "steer_saturation_fraction": float,
     "lean_saturation_fraction": float, "final_steer": float, "critical_speed": float, "upright_at_end": bool, "steady_at_end": bool, "stabilized": bool,
-    "rhs_evaluations": int, "wall_s": float, "worker": str,
+    "rhs_evaluations": int, "backend": str, "wall_s": float, "worker": str,
 }
 
 
@@ -539,7 +544,7 @@ def _start_client(workers: Optional[int], scheduler: Optional[str]):
     n = int(workers) if workers else (os.cpu_count() or 1)
     if n < 1:
         raise SweepError(f"--workers must be >= 1, got {workers}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
@@ -559,7 +564,8 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
           samples: Optional[int] = None, seed: Optional[int] = None,
           ranges: Optional[Mapping[str, Tuple[float, float]]] = None, fixed: Optional[Mapping] = None,
           out=None, workers: Optional[int] = None, scheduler: Optional[str] = None, client=None,
-          progress: bool = False, on_result: Optional[Callable[[dict], None]] = None):
+          progress: bool = False, on_result: Optional[Callable[[dict], None]] = None,
+          backend: Optional[str] = None):
     """Run ``scenario`` over parameter sets and settings; the table of every point.
 
     Parameters
@@ -589,6 +595,11 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
         Show a progress bar (tqdm) on stderr.
     on_result : callable ``(row) -> None``, optional
         Called in the client after each point is stored.
+    backend : {"compiled", "numpy"}, optional
+        Dynamics backend of the workers' models (default: the workers'
+        default).  It is recorded per row but is not part of a point's key:
+        both backends compute the same runs (to round-off), so a rerun with
+        the other backend resumes.
 
     Returns
     -------
@@ -628,7 +639,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
     elif isinstance(params, str):
         params = [params]
     psets = resolve_param_sets(params)
-    points = make_points(scenario, psets, variations, fixed)
+    points = make_points(scenario, psets, variations, fixed, backend)
     store = SweepStore(out)
     done = store.load()
     have = set(done["key"]) if len(done) else set()
