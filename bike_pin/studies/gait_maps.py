@@ -16,6 +16,12 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .maps import plot_gait_map
+
+
+def pd_concat(frames):
+    import pandas as pd
+
+    return pd.concat(frames, ignore_index=True)
 from .sweep import _clean, load_table, sweep
 
 #: Human-scale torque limits [N m] (the justification is written into the page, see HUMAN_LIMITS_TEXT).
@@ -235,6 +241,28 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
                                    .value_counts().items()) or "none")
                       + "). The roll rate enters only the initial condition, so the whole difference is made in "
                         "the start-up transient.")
+        rr = sorted(t_ra["roll_rate"].unique())
+        reach = {r: t_ra[(t_ra["roll_rate"] == r) & t_ra["speed_at_switch"].notna()]["amplitude"] for r in rr}
+        stab = {r: t_ra[(t_ra["roll_rate"] == r) & t_ra["stabilized"]]["amplitude"] for r in rr}
+        lo_r, hi_r = rr[0], rr[-1]
+        if len(reach[lo_r]) and len(reach[hi_r]):
+            lines[-1] += (f" Over the whole map the band of working amplitudes moves with the initial roll rate: the "
+                          f"largest amplitude that reaches the switch is {reach[lo_r].max():.3f} rad at "
+                          f"{lo_r:+.2f} rad/s and {reach[hi_r].max():.3f} rad at {hi_r:+.2f} rad/s")
+            if len(stab[lo_r]) and len(stab[hi_r]):
+                lines[-1] += (f", the smallest that ends stabilized {stab[lo_r].min():.3f} rad and "
+                              f"{stab[hi_r].min():.3f} rad")
+            more = "positive" if reach[hi_r].max() < reach[lo_r].max() else "negative"
+            lines[-1] += (f": the more {more} the initial roll rate, the more speed a given amplitude gains "
+                          "before the switch and the smaller the amplitude at which the bicycle no longer reaches it "
+                          "(the diagonal band of the map")
+            mono, rows = 0, 0
+            for a in sorted(t_ra["amplitude"].unique()):
+                v = t_ra[np.isclose(t_ra["amplitude"], a)].sort_values("roll_rate")["speed_at_switch"].dropna()
+                if len(v) >= 3:
+                    rows += 1
+                    mono += bool(np.all(np.diff(v.to_numpy()) * (1 if more == "positive" else -1) >= 0))
+            lines[-1] += f"; the speed at the switch rises monotonically with it at {mono} of {rows} amplitudes)."
         lines.append("")
     # feed-forward
     off = t_ff[~t_ff["feedforward"].astype(bool)].sort_values("amplitude")
@@ -287,6 +315,14 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
         txt += (f" With the steer torque unlimited and the lean torque limited to {LEAN_LIMIT[0]:.0f}-"
                 f"{LEAN_LIMIT[1]:.0f} N m, no gait in the swept range ends stabilized ({len(t_ll)} runs).")
     lines += [txt, ""]
+    errs = pd_concat([t for t in tables.values()])
+    errs = errs[errs["status"] == "error"].drop_duplicates("key")
+    if len(errs):
+        msg = errs["message"].str.split(":", n=1).str[1].str.strip().value_counts()
+        lines += [f"**Runs with status `error`** ({len(errs)} in all) stopped with an exception inside the "
+                  f"dynamics, mostly \"{msg.index[0]}\" ({int(msg.iloc[0])} runs): the state left the region where "
+                  "the model is valid (the rider's lean or the steer running away as the bicycle falls) before the "
+                  "fall event was reached. They count as not stabilized.", ""]
     # real bicycle
     lines += ["## A real bicycle with a leaning rider", ""]
     if real_params:
@@ -366,7 +402,9 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
                 x, y = list(m["grid"])
                 plot_gait_map(t, out / f"{m['id']}.png", x, y, title=m["title"])
             if not quiet:
-                print(f"{m['id']}: {len(t)} points, {t.attrs['summary']['computed']} computed", file=sys.stderr)
+                sm = t.attrs["summary"]
+                print(f"{m['id']}: {len(t)} points, {sm['computed']} computed in {sm['wall_s']:.0f} s",
+                      file=sys.stderr)
     finally:
         client.close()
         if cluster is not None:

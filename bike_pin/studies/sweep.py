@@ -379,8 +379,9 @@ def run_point(point: Point, cache: Optional[ModelCache] = None) -> dict:
         model = cache.model(point.pset, point.backend)
         res, summary = scenarios.run(point.scenario, model, **point.explicit)
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        model = cache.models.get((point.pset.key, point.backend))
         return _row(point, {"status": "error", "message": f"{type(exc).__name__}: {exc}",
-                            "wall_s": time.perf_counter() - wall0})
+                            "backend": str(getattr(model, "backend", "")), "wall_s": time.perf_counter() - wall0})
     if res.status == "interrupted":
         raise PointInterrupted(f"point {point.key} interrupted at t = {res.t[-1]:.3g} s")
     v_c = cache.critical_speed(point.pset) if "speed_at_switch" in summary else None
