@@ -381,10 +381,123 @@ def cmd_compare_bicycles(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from . import scenarios
+    from .studies.sweep import SweepError, load_table, parse_grid, parse_ranges, sweep
+
+    if args.grid and (args.samples is not None or args.range):
+        raise SweepError("give either --grid or --samples with --range, not both")
+    if not args.grid and args.samples is None:
+        raise SweepError("give --grid NAME=A:B:STEP ... or --samples N --seed S --range NAME=A:B ...")
+    if args.scheduler and args.workers is not None:
+        raise SweepError("give either --workers or --scheduler, not both")
+    fixed = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
+    grid = parse_grid(args.scenario, args.grid) if args.grid else None
+    ranges = parse_ranges(args.scenario, args.range) if args.range else None
+    swept = [*(grid or {}), *(ranges or {})]
+    both = sorted(set(swept) & set(fixed))
+    if both:
+        raise SweepError(f"{', '.join(both)} both swept and fixed")
+    show = not args.quiet and sys.stderr.isatty()
+    try:
+        table = sweep(args.scenario, args.params, grid=grid, samples=args.samples, seed=args.seed,
+                      ranges=ranges, fixed=fixed, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                      progress=show, backend=getattr(args, "backend", None))
+    except KeyboardInterrupt:
+        n = len(load_table(args.out))
+        print(f"bike-pin: interrupted; {n} finished points are stored in {args.out}: "
+              "rerun the same command to resume", file=sys.stderr)
+        return 130
+    summary = dict(table.attrs["summary"])
+    if args.plot:
+        from .studies.maps import plot_gait_map
+
+        for name in table["params"].unique():
+            sub = table[table["params"] == name]
+            path = args.plot
+            if table["params"].nunique() > 1:
+                p = Path(args.plot)
+                path = str(p.with_name(f"{p.stem}-{Path(str(name)).stem}{p.suffix}"))
+            axes = [n for n in [*(grid or {}), *(ranges or {})] if len(set(sub[n])) > 1][:2]
+            plot_gait_map(sub, path, *axes)
+            summary.setdefault("plots", []).append(path)
+    if args.json:
+        summary["table"] = table.to_dict(orient="records")
+        print(_dump(_nan_to_none(summary)))
+    else:
+        print(f"sweep of {args.scenario}: {summary['points']} points, {summary['computed']} computed, "
+              f"{summary['resumed']} resumed, {summary['failed']} did not finish "
+              f"({summary['lost']} lost to workers, rerun to compute them), {summary['wall_s']:.1f} s; "
+              f"table in {args.out}")
+        cols = [c for c in ("params", *swept, "status", "speed_at_switch", "final_speed", "peak_tau_rho",
+                            "stabilized") if c in table.columns]
+        print(table[cols].to_string(index=False))
+        for p in summary.get("plots", []):
+            print(f"plot written to {p}")
+    return 0 if summary["lost"] == 0 else 1
+
+
+def _nan_to_none(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_nan_to_none(v) for v in obj]
+    if isinstance(obj, (np.floating,)):
+        return _nan_to_none(float(obj))
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    return obj
+
+
+def cmd_gait_maps(args) -> int:
+    from .studies.gait_maps import generate
+
+    return generate(args.out, resolution=args.resolution, workers=args.workers, scheduler=args.scheduler,
+                    cache=args.cache, real_params=args.real_params, quiet=args.quiet,
+                    backend=getattr(args, "backend", None))
+
+
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
     return reproduce(args.out, quiet=args.quiet, readme=args.readme)
+
+
+def _uses_backend(cmd):
+    """Run ``cmd(args)`` with ``--backend`` as the default backend of every model it builds."""
+    import functools
+    import os
+
+    from .model import BACKEND_ENV
+
+    @functools.wraps(cmd)
+    def run(args):
+        backend = getattr(args, "backend", None)
+        if backend is None:
+            return cmd(args)
+        old = os.environ.get(BACKEND_ENV)
+        os.environ[BACKEND_ENV] = backend
+        try:
+            return cmd(args)
+        finally:
+            if old is None:
+                os.environ.pop(BACKEND_ENV, None)
+            else:
+                os.environ[BACKEND_ENV] = old
+
+    return run
+
+
+def _backend_arg(sp) -> None:
+    from .model import BACKENDS
+
+    sp.add_argument("--backend", choices=BACKENDS, default=None,
+                    help="dynamics backend (default: compiled where it can be built, else numpy; "
+                         "or $BIKE_PIN_BACKEND)")
 
 
 # ---------------------------------------------------------------------------
@@ -414,7 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--speed", type=number(-SPEED_LIMIT, SPEED_LIMIT, unit="m/s"), default=0.0,
                     help=f"forward speed [m/s], within +-{SPEED_LIMIT:g} (default: %(default)s)")
     sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    sp.set_defaults(func=cmd_linearize)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_linearize))
 
     sp = sub.add_parser("stability", help="eigenvalues against speed and stable intervals")
     params_arg(sp)
@@ -425,7 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="open | io-phi-rho | io-phi-delta | io-rho | pole-placement")
     sp.add_argument("--plot", help="write a PNG of real/imaginary parts against speed (its directory must exist)")
     sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_stability)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_stability))
 
     sp = sub.add_parser("simulate", help="run a scenario (free, propulsion, circle, lane-change)")
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change")
@@ -441,7 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--strict", action="store_true",
                     help="kept for old scripts: the exit status always tells how the run ended "
                          "(0 finished, 1 fell or another event, 3 failed, 130/143 interrupted)")
-    sp.set_defaults(func=cmd_simulate)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_simulate))
 
     sp = sub.add_parser("urdf", help="print or write the URDF of a parameter set")
     params_arg(sp)
@@ -464,18 +580,57 @@ def build_parser() -> argparse.ArgumentParser:
                     help="live viewer without --wait: stop if no browser connects within this time [s], "
                          f"> 0 and <= {TIMEOUT_RANGE[1]:g} (default: 60)")
     sp.add_argument("--open", action="store_true", help="open the URL in a web browser")
-    sp.set_defaults(func=cmd_view)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_view))
 
     sp = sub.add_parser("demo", help="the main job: propulsion from rest, figure, saved run, replay")
     sp.add_argument("--out", default="out/demo", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_demo)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_demo))
 
     sp = sub.add_parser("sensitivity", help="propulsion outcome, one gait setting varied at a time")
     params_arg(sp)
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_sensitivity)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_sensitivity))
+
+    sp = sub.add_parser("sweep", help="run a scenario over a grid or Latin-hypercube samples of its options, "
+                                      "on a Dask cluster; resumable Parquet table")
+    sp.add_argument("scenario", help="free | propulsion | circle | lane-change")
+    sp.add_argument("--params", action="append",
+                    help="parameter set (preset or TOML file); repeat for several (default: the scenario's)")
+    sp.add_argument("--grid", action="append", default=[], metavar="NAME=A:B:STEP",
+                    help="sweep an option over an inclusive grid (or NAME=V1,V2,...); repeat for a product")
+    sp.add_argument("--samples", type=int, help="number of Latin-hypercube samples (with --seed and --range)")
+    sp.add_argument("--seed", type=int, help="seed of the Latin-hypercube samples")
+    sp.add_argument("--range", action="append", default=[], metavar="NAME=A:B",
+                    help="sample an option within [A, B]; repeat for more dimensions")
+    sp.add_argument("--workers", type=int,
+                    help="worker processes of the local Dask cluster (default: one per core; 0: in this process)")
+    sp.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    sp.add_argument("--out", required=True, help="sweep directory (Parquet dataset DIR/points; resumable)")
+    sp.add_argument("--plot", help="write a gait map (PNG) over the first two swept settings")
+    sp.add_argument("--json", action="store_true",
+                    help="one JSON object: points, computed, resumed, failed, wall_s, table")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    scenarios.add_arguments(sp, _finite_float)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_sweep))
+
+    sp = sub.add_parser("gait-maps", help="regenerate docs/gait_maps.md and its figures (sweeps on Dask)")
+    sp.add_argument("--out", default="docs", help="output directory (default: %(default)s)")
+    sp.add_argument("--resolution", type=int, default=20,
+                    help="grid points per axis (default: %(default)s, 400-point maps)")
+    sp.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
+    sp.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    sp.add_argument("--cache", help="sweep directory kept between runs (default: out/gait_maps_data)")
+    sp.add_argument("--real-params", default=None,
+                    help="parameter set of the real bicycle with a leaning rider (preset or TOML file)")
+    sp.add_argument("--quiet", action="store_true")
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_gait_maps))
 
     sp = sub.add_parser("compare-bicycles",
                         help="every bicycle shipped with bicycleparameters: bike_pin's linear model beside its own")
@@ -488,7 +643,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--readme", help="also refresh the validation table of this existing README "
                                      "(checked before any work)")
     sp.add_argument("--quiet", action="store_true")
-    sp.set_defaults(func=cmd_reproduce)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(cmd_reproduce))
     return p
 
 

@@ -243,6 +243,9 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
     if not np.all(np.isfinite(q)):
         raise ModelError("q must be finite")
     check_data(model, data)
+    if model.compiled is not None:
+        # the same Newton iteration, in generated C (bike_pin.compiled)
+        return model.compiled.project(model, q, tol, max_iter, polish)
     dep = np.array([model.idx[n] for n in DEPENDENT_CONFIG])
     tol = residual_tolerance(model, q, tol)
     r = _residual(model, data, q)
@@ -315,3 +318,10 @@ def complete_configuration(model: BicycleModel, data: BicycleData, *, x_r: float
     if q_guess is None:
         q = _initial_guess(model, q)
     return project_configuration(model, data, q, tol=tol)
+
+
+def max_holonomic_residual(model: BicycleModel, data: BicycleData, q: np.ndarray) -> float:
+    """``max |f(q)|`` [m, -] (:func:`holonomic_residual`; in generated C with the compiled backend)."""
+    if model.compiled is not None:
+        return model.compiled.residual(q)
+    return float(np.max(np.abs(holonomic_residual(model, data, q))))

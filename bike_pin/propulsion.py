@@ -23,7 +23,7 @@ from typing import Optional
 
 import numpy as np
 
-from .control import SteeringGaitLaw, design_pole_placement, make_io_law
+from .control import SteeringGaitLaw, design_pole_placement, make_io_law, saturate, saturation_summary
 from .control.limits import limit_torques
 from .kinematics import complete_configuration
 from .linear import linearize
@@ -70,7 +70,7 @@ def _propulsion_segments(model, opts):
     switch = float(_opt(opts, "switch_time"))
     if switch <= 0:
         raise ScenarioError(f"--switch-time must be > 0, got {switch}")
-    return [Segment(switch, limit_torques(model, gait), "gait")], K
+    return [Segment(switch, gait, "gait")], K
 
 
 def _gain_design(model, K) -> dict:
@@ -90,6 +90,23 @@ def _gain_design(model, K) -> dict:
 
 def _speed(model, v):
     return -model.params.rear_wheel.radius * v[model.v_names.index("psi_r")]
+
+
+def _limits(opts) -> dict:
+    """``max_steer_torque``, ``max_lean_torque`` [N m] of ``opts`` (None: no limit)."""
+    return {k: _opt(opts, k) for k in ("max_steer_torque", "max_lean_torque")}
+
+
+def _limited(model, segs, opts):
+    """Every law of the schedule with the torque limits of ``opts`` (none by default).
+
+    The applied torque is the law's command clipped to the rider's limits
+    (:func:`bike_pin.control.saturate`); a run whose applied torque reaches
+    the absurd-torque bound of :func:`bike_pin.control.limits.torque_limits`
+    stops with status ``torque_limit``.
+    """
+    lims = _limits(opts)
+    return [Segment(s.t_end, limit_torques(model, saturate(model, s.law, **lims)), s.name) for s in segs]
 
 
 def _finish(model, res, scenario, opts, K):
@@ -115,6 +132,8 @@ def _finish(model, res, scenario, opts, K):
                                    f"(critical speed {v_c:.4g} m/s for this bicycle)")
     else:
         s["stabilization_note"] = f"speed at the switch {sp:.4g} m/s is above the io-phi-rho critical speed {v_c:.4g} m/s"
+    s["torque_limits"] = _limits(opts)
+    s["saturation"] = saturation_summary(res.t, res.tau, res.tau_names, **_limits(opts))
     return s
 
 
@@ -127,9 +146,11 @@ def run_propulsion(params=None, progress=None, **opts):
     duration = float(_opt(opts, "duration", 20.0))
     if duration <= segs[0].t_end:
         raise ScenarioError(f"--duration ({duration}) must exceed --switch-time ({segs[0].t_end})")
-    segs.append(Segment(duration, limit_torques(model, make_io_law(model, "io-phi-rho")), "io-phi-rho"))
+    segs.append(Segment(duration, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
+    segs = _limited(model, segs, opts)
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
-                   progress=progress, meta={"scenario": "propulsion", "params": model.params.name})
+                   progress=progress, meta={"scenario": "propulsion", "params": model.params.name,
+                                            "torque_limits": _limits(opts)})
     return res, finalize_summary(_finish(model, res, "propulsion", opts, K), res)
 
 
@@ -140,11 +161,12 @@ def _path_run(model, opts, scenario, reference, default_duration, progress=None)
     duration = float(_opt(opts, "duration", default_duration))
     if not segs[0].t_end < track < duration:
         raise ScenarioError(f"need switch_time < track_time < duration, got {segs[0].t_end}, {track}, {duration}")
-    segs.append(Segment(track, limit_torques(model, make_io_law(model, "io-phi-rho")), "io-phi-rho"))
-    segs.append(Segment(duration, limit_torques(model, make_io_law(model, "io-phi-rho", reference=reference)),
-                        scenario))
+    segs.append(Segment(track, make_io_law(model, "io-phi-rho"), "io-phi-rho"))
+    segs.append(Segment(duration, make_io_law(model, "io-phi-rho", reference=reference), scenario))
+    segs = _limited(model, segs, opts)
     res = simulate(model, q0, v0, segments=segs, rtol=_opt(opts, "rtol"), atol=_opt(opts, "atol"),
-                   meta={"scenario": scenario, "params": model.params.name}, progress=progress)
+                   meta={"scenario": scenario, "params": model.params.name, "torque_limits": _limits(opts)},
+                   progress=progress)
     return res, K
 
 

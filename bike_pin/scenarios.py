@@ -150,6 +150,10 @@ OPTIONS: Tuple[Option, ...] = (
            high=1000.0),
     Option("roll_law", "steady", "roll for the yaw rate, 'steady' (nonlinear steady turn) or 'eq19' "
            "(the seed's Eq. 19)", "choice:steady,eq19", scenarios=("circle",)),
+    Option("max_steer_torque", None, "limit of the steer torque |tau_delta| of every law [N m] "
+           "(default: none)", scenarios=GAIT, low=0.0, high=1e4, low_open=True),
+    Option("max_lean_torque", None, "limit of the lean torque |tau_rho| of every law [N m] (default: none)",
+           scenarios=GAIT, low=0.0, high=1e5, low_open=True),
     Option("rtol", 1e-9, "integrator relative tolerance [-]", low=1e-13, high=1e-2),
     Option("atol", 1e-10, "integrator absolute tolerance [m, rad, rad/s]", low=1e-15, high=1e-2),
 )
@@ -256,7 +260,8 @@ SUMMARY_UNITS = {
 _SETTING_UNITS = {"speed": "m/s", "roll_rate": "rad/s", "steer_rate": "rad/s", "duration": "s",
                   "amplitude": "rad", "frequency": "Hz", "switch_time": "s", "steer_kp": "1/s^2",
                   "steer_kd": "1/s", "feedforward": "-", "initial_steer": "rad", "yaw_rate": "rad/s",
-                  "track_time": "s", "y_d": "m", "roll_law": "-", "rtol": "-", "atol": "m, rad, rad/s"}
+                  "track_time": "s", "y_d": "m", "roll_law": "-", "max_steer_torque": "N m",
+                  "max_lean_torque": "N m", "rtol": "-", "atol": "m, rad, rad/s"}
 
 
 def _coord_unit(name: str) -> str:

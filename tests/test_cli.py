@@ -99,7 +99,7 @@ def test_ctrl_c_stops_and_saves(tmp_path):
     # slower on a loaded machine): retry with a later signal if it came too early
     for delay in (4.0, 10.0, 25.0):
         p = subprocess.Popen([sys.executable, "-m", "bike_pin", "simulate", "free", "--params", "meijaard2007",
-                              "--duration", "1000", "--out", str(f), "--json", "--quiet"],
+                              "--duration", "1000", "--backend", "numpy", "--out", str(f), "--json", "--quiet"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(delay)
         p.send_signal(signal.SIGINT)

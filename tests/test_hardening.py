@@ -546,7 +546,9 @@ def test_signal_saves_the_run_and_sets_the_exit_code(tmp_path, sig, code):
     # the signal must arrive once the integration runs (start-up is slower on a loaded machine):
     # retry with a later signal if it came too early
     for delay in (4.0, 10.0, 25.0):
-        p = _bike_pin(["simulate", "free", "--duration", "1000", "--out", str(f), "--json", "--quiet"], tmp_path)
+        # the numpy backend: a 1000 s run lasts ~30 s (the compiled one may finish before the signal)
+        p = _bike_pin(["simulate", "free", "--duration", "1000", "--backend", "numpy", "--out", str(f),
+                       "--json", "--quiet"], tmp_path)
         time.sleep(delay)
         p.send_signal(sig)
         out, err = p.communicate(timeout=120)
