@@ -18,10 +18,23 @@ This gives one expression graph per function, from which CasADi writes C:
 * the energy ``T + V`` and the exact Jacobian ``d(q_dot, v_dot)/d(q, v, tau)``.
 
 A thin CPython extension (``wrapper.c``, buffer protocol, no CasADi on the
-call path) calls the C: about 1 us per evaluation against ~37 us for the
-numpy path (``make bench`` measures it).  All kinematics are evaluated with
-the common planar translation removed (``x_r, y_r`` subtracted from both
-wheels' ``x, y``), so round-off does not grow with the distance travelled.
+call path: CasADi's own Python call costs ~27 us, issue 14) calls the C; ``make bench``
+measures it beside the numpy path (``rhs_us``, ``jacobian_us``, ``simulate``
+rows).  All kinematics are evaluated with the common planar translation
+removed (``x_r, y_r`` subtracted from both wheels' ``x, y``, as
+:func:`bike_pin.kinematics.closure_coordinates`), so round-off does not grow
+with the distance travelled; the projection's tolerance follows
+:func:`bike_pin.kinematics.residual_tolerance`.
+
+Differences from the numpy path: ``A_k`` is factorized symbolically (QR of
+its structurally non-zero pattern, no pivoting) instead of LAPACK's LU; the
+singularity test is ``max |A_k^{-1} A_d| >= SINGULAR_INVERSE`` (Gamma's
+dependent rows) rather than ``max |A_k^{-1} [A_d | I]|``; accelerations that
+are not finite (``M~`` not numerically positive definite) raise
+:class:`~bike_pin.model.ModelError` as ``dposv``'s failure does.  The
+extension keeps one static work area: calls are serialized by the GIL (it is
+never released).  A compiled model pickles (sweep workers) and reloads its
+extension from the cache directory, which must exist where it is unpickled.
 
 Parameters are inputs, not constants (design decision)
 ------------------------------------------------------
@@ -30,13 +43,15 @@ placements, axes, body inertias, wheel radii, gravity: 43 numbers for the
 seed bicycle) is an entry of a symbolic vector ``p``; the numbers that do not
 (identity rotations, the structural zeros of a laterally symmetric
 bicycle) stay constants, so the generated code is as lean as with baked-in
-parameters (:mod:`bike_pin.compiled.spec`).  One build therefore serves
-every bicycle of the same *structure* (rider or not, same zero pattern);
-switching to another bicycle fills ``p`` at load time (milliseconds) instead
-of compiling ~1 min of generated C, and derivatives w.r.t. the parameters
-are available to optimizers from the CasADi Functions.  Baking the
-parameters in would need that compile (measured ``build_s`` in the
-benchmark) for every parameter set, above the 10 s budget.
+parameters (folding the parameters in as constants removes hardly any
+instruction; :mod:`bike_pin.compiled.spec`).  One
+build therefore serves every bicycle of the same *structure* (rider or not,
+same zero pattern); switching to another bicycle fills ``p`` at load time
+(``build_s`` "per parameter set" in ``make bench``: milliseconds) instead of
+compiling the generated C (``build_s`` "per parameter set if parameters were
+baked in": tens of seconds, above the 10 s budget of issue 14), and
+derivatives w.r.t. the parameters are available to optimizers from
+``CasadiFunctions.parametric``.
 
 Builds and cache
 ----------------
