@@ -251,9 +251,11 @@ def test_seed_propulsion_runs_agree(pairs):
     np.testing.assert_allclose(rc.energy, rn.energy, rtol=1e-9)
 
 
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
 @pytest.mark.parametrize("method", ["Radau", "BDF", "LSODA"])
-def test_implicit_integrators_finish_with_the_exact_jacobian(pairs, method):
-    mc, _ = pairs["meijaard2007"]
+def test_implicit_integrators_finish_with_a_jacobian(pairs, method, backend):
+    """Exact Jacobian (compiled) or finite differences of the formula (numpy): a run, no exception."""
+    mc = pairs["meijaard2007"][0 if backend == "compiled" else 1]
     q0 = bike_pin.complete_configuration(mc, mc.create_data(), phi_r=0.02)
     v0 = np.zeros(mc.n_speeds)
     v0[mc.v_names.index("psi_r")] = -5.0 / mc.params.rear_wheel.radius
