@@ -355,3 +355,18 @@ def test_projection_tolerance_law_is_that_of_the_numpy_path(pairs):
         want = residual_tolerance(mc, q, HOLONOMIC_TOL)
         got = HOLONOMIC_TOL + a * far + b * float(np.spacing(far))
         assert got == pytest.approx(want, rel=1e-12, abs=1e-30)
+
+
+def test_parameters_next_to_a_bound_still_reveal_their_structure(pairs):
+    """A head angle just below pi/2: scaled up it leaves the valid range, so the spec scales it down."""
+    mc, _ = pairs["seed"]
+    d = mc.params.to_dict()
+    d["geometry"]["head_angle"] = np.pi / 2 - 1e-6
+    params = bike_pin.params.params_from_dict(d, name="upright-head")
+    other_c = bike_pin.build_model(params, backend="compiled")
+    other_n = bike_pin.build_model(params, backend="numpy")
+    assert other_c.compiled.directory == mc.compiled.directory
+    q, v, tau = random_state(other_n, other_n.create_data(), np.random.default_rng(13), steer=0.3)
+    a_ref = numpy_reduced_terms(other_n, other_n.create_data(), q, v).accelerations(tau)
+    a = reduced_terms(other_c, other_c.create_data(), q, v).accelerations(tau)
+    assert np.max(np.abs(a - a_ref)) <= 1e-12 * np.max(np.abs(a_ref))

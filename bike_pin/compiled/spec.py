@@ -24,7 +24,7 @@ import numpy as np
 
 from ..kinematics import DEPENDENT_CONFIG
 from ..model import BicycleModel, ModelError
-from ..params import BicycleParams, InertiaWarning, params_from_dict
+from ..params import BicycleParams, InertiaWarning, ParameterError, params_from_dict
 
 #: Pinocchio joint short names -> the generator's joint codes.
 _JOINT_CODES = {"JointModelPX": "PX", "JointModelPY": "PY", "JointModelPZ": "PZ",
@@ -94,7 +94,25 @@ def _tree_numbers(model: BicycleModel) -> Tuple[List[str], List[float]]:
 
 
 def _perturbed(params: BicycleParams, seed: int) -> BicycleParams:
-    """The parameters with every number scaled by ``1 + _PERTURBATION * u``, ``u`` in [1, 2)."""
+    """The parameters with every number scaled by ``1 +- _PERTURBATION * u``, ``u`` in [1, 2).
+
+    Scaled up, or down if that leaves the valid range (a value on a bound).
+
+    Raises
+    ------
+    UnsupportedModelError
+        If neither perturbation is a valid parameter set.
+    """
+    for sign in (1.0, -1.0):
+        try:
+            return _scaled(params, seed, sign)
+        except ParameterError:
+            continue
+    raise UnsupportedModelError("no valid perturbation of the parameters (values on the bounds of their ranges); "
+                                "cannot tell which numbers of the model are parameters")
+
+
+def _scaled(params: BicycleParams, seed: int, sign: float) -> BicycleParams:
     rng = np.random.default_rng(seed)
 
     def walk(x):
@@ -104,12 +122,12 @@ def _perturbed(params: BicycleParams, seed: int) -> BicycleParams:
             if len(x) and all(isinstance(r, (list, tuple)) and len(r) == len(x) for r in x):
                 # a symmetric matrix (inertia) stays symmetric
                 n = len(x)
-                f = 1.0 + _PERTURBATION * (1.0 + rng.random((n, n)))
+                f = 1.0 + sign * _PERTURBATION * (1.0 + rng.random((n, n)))
                 f = np.triu(f) + np.triu(f, 1).T
                 return [[float(x[i][j]) * f[i, j] for j in range(n)] for i in range(n)]
             return [walk(v) for v in x]
         if isinstance(x, (int, float)) and not isinstance(x, bool):
-            return float(x) * (1.0 + _PERTURBATION * (1.0 + rng.random()))
+            return float(x) * (1.0 + sign * _PERTURBATION * (1.0 + rng.random()))
         return x
 
     with warnings.catch_warnings():
