@@ -22,8 +22,10 @@ demo: $(STAMP)
 backend: $(STAMP)
 	$(PY) -W ignore -c "import bike_pin; [bike_pin.build_model(p, backend='compiled') for p in ('seed', 'meijaard2007')]"
 
+# the suite on the default (compiled) backend, then the physics tests again on the numpy reference
 test: backend
 	$(PY) -m pytest -q -ra
+	BIKE_PIN_BACKEND=numpy $(PY) -m pytest -q -ra --ignore=tests/test_compiled.py
 
 bench: backend
 	$(PY) benchmarks/run.py

@@ -30,8 +30,9 @@ def pairs():
 
 
 def test_default_backend_is_compiled(models):
+    expected = os.environ.get("BIKE_PIN_BACKEND") or "compiled"
     for m in models.values():
-        assert m.backend == "compiled" and m.compiled is not None
+        assert m.backend == expected and (m.compiled is not None) == (expected == "compiled")
 
 
 def test_unknown_backend_lists_valid_ones():
