@@ -26,7 +26,7 @@ import numpy as np
 from scipy import integrate
 from scipy.optimize import brentq
 
-from .dynamics import energy, projected_state, reduced_terms, rhs_jacobian
+from .dynamics import energy, projected_state, rhs_jacobian
 from .kinematics import HOLONOMIC_TOL, max_holonomic_residual, project_configuration
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
@@ -413,7 +413,9 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                     ts.append(next_out)
                     next_out += dt_out
                 if ts:  # one dense-output call per step, not per sample
-                    out_t.extend(ts); out_y.extend(np.ascontiguousarray(sol(np.array(ts)).T)); out_law.extend([seg.law] * len(ts))
+                    out_t.extend(ts)
+                    out_y.extend(np.ascontiguousarray(sol(np.array(ts)).T))
+                    out_law.extend([seg.law] * len(ts))
                 g_old = g_new
                 if progress is not None:
                     progress(t_lim, t_final)

@@ -12,7 +12,7 @@ import pytest
 from conftest import PRESET_NAMES, random_state
 
 import bike_pin
-from bike_pin.compiled import BuildError, CompiledBackendWarning, CompilerNotFoundError, casadi_functions
+from bike_pin.compiled import CompiledBackendWarning, CompilerNotFoundError, casadi_functions
 from bike_pin.compiled import backend as backend_mod
 from bike_pin.compiled import build as build_mod
 from bike_pin.dynamics import numpy_reduced_terms, reduced_terms, rhs_jacobian
