@@ -20,7 +20,6 @@ first one and reuse its result, a crash leaves no half-written build.
 """
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
 import os
@@ -34,6 +33,11 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no build (the numpy backend is used)
+    fcntl = None
 
 #: Environment variable: the cache directory (default ``~/.cache/bike_pin``).
 CACHE_ENV = "BIKE_PIN_CACHE_DIR"
@@ -175,6 +179,8 @@ def build_once(final: Path, builder: Callable[[Path], dict]) -> dict:
     info = final / "build.json"
     if info.exists():
         return json.loads(info.read_text())
+    if fcntl is None:
+        raise BuildError("building the compiled backend needs POSIX file locks (fcntl)")
     final.parent.mkdir(parents=True, exist_ok=True)
     with open(str(final) + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
