@@ -371,3 +371,26 @@ def test_parameters_next_to_a_bound_still_reveal_their_structure(pairs):
     a_ref = numpy_reduced_terms(other_n, other_n.create_data(), q, v).accelerations(tau)
     a = reduced_terms(other_c, other_c.create_data(), q, v).accelerations(tau)
     assert np.max(np.abs(a - a_ref)) <= 1e-12 * np.max(np.abs(a_ref))
+
+
+def test_a_failing_compiler_gives_one_line_and_a_log(monkeypatch, tmp_path, capsys):
+    from bike_pin.cli import main
+
+    cc = tmp_path / "broken-c++"
+    cc.write_text('#!/bin/sh\nif [ "$1" = "--version" ]; then echo "broken 1.0"; exit 0; fi\n'
+                  'echo "generator.cpp:1:1: fatal error: no headers" >&2\nexit 1\n')
+    cc.chmod(0o755)
+    monkeypatch.setenv("BIKE_PIN_CXX", str(cc))
+    monkeypatch.setenv("BIKE_PIN_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("BIKE_PIN_BACKEND", raising=False)
+    monkeypatch.setattr(backend_mod, "_WARNED", set())
+    with pytest.warns(CompiledBackendWarning, match="compiling the generator failed"):
+        assert bike_pin.build_model("meijaard2007").backend == "numpy"
+    assert main(["linearize", "--params", "meijaard2007", "--backend", "compiled"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    # the build's progress notice, then the error on one line
+    assert [ln for ln in err if not ln.startswith("bike_pin: building")] == [err[-1]]
+    assert err[-1].startswith("bike-pin: error: compiling the generator failed") and "no headers" in err[-1]
+    log = tmp_path / "cache" / "build-failure.log"
+    assert "broken-c++" in log.read_text()
+    assert [p.name for p in (tmp_path / "cache").iterdir() if ".tmp-" in p.name] == []

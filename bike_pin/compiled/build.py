@@ -157,11 +157,23 @@ def _digest(*parts) -> str:
     return h.hexdigest()
 
 
+def _failed(what: str, cmd: List[str], returncode: int, output: str) -> BuildError:
+    """A one-line BuildError; the command and the compiler's output go to a log file in the cache."""
+    log = cache_dir() / "build-failure.log"
+    try:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.write_text(f"{what} failed (exit {returncode})\n$ {' '.join(cmd)}\n{output}")
+        where = f"; compiler output in {log}"
+    except OSError:
+        where = ""
+    last = next((ln for ln in reversed(output.strip().splitlines()) if "error" in ln.lower()), "")
+    return BuildError(f"{what} failed (exit {returncode}){where}" + (f": {last.strip()[:200]}" if last else ""))
+
+
 def _run(cmd: List[str], what: str, cwd=None) -> str:
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if out.returncode != 0:
-        tail = "\n".join((out.stderr or out.stdout).strip().splitlines()[-20:])
-        raise BuildError(f"{what} failed (exit {out.returncode}): {' '.join(cmd[:3])} ...\n{tail}")
+        raise _failed(what, cmd, out.returncode, (out.stderr or "") + (out.stdout or ""))
     return out.stdout
 
 
@@ -255,13 +267,15 @@ def model_build(spec, tc: Toolchain) -> Path:
                 (cc + ["-c", str(tmp / "gen_main.c"), "-o", str(tmp / "gen_main.o")], "compiling gen_main.c"),
                 (cc + [f"-I{tc.python_include}", *macros, "-c", str(tmp / "wrapper.c"), "-o",
                        str(tmp / "wrapper.o")], "compiling wrapper.c")]
-        procs = [(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), what)
+        procs = [(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), what, cmd)
                  for cmd, what in jobs]
-        for p, what in procs:
+        failure = None
+        for p, what, cmd in procs:
             _, err = p.communicate()
-            if p.returncode != 0:
-                tail = "\n".join(err.strip().splitlines()[-20:])
-                raise BuildError(f"{what} failed (exit {p.returncode}):\n{tail}")
+            if p.returncode != 0 and failure is None:
+                failure = _failed(what, cmd, p.returncode, err)
+        if failure is not None:
+            raise failure
         so = tmp / f"{modname}{tc.ext_suffix}"
         _run([tc.cxx, "-shared", str(tmp / "wrapper.o"), str(tmp / "gen_main.o"), str(tmp / "gen_jac.o"),
               "-o", str(so), "-lm"], "linking the extension")
