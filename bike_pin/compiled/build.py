@@ -242,7 +242,9 @@ def generator(tc: Toolchain) -> Path:
 def model_build(spec, tc: Toolchain) -> Path:
     """Directory of the model build of ``spec`` (extension module and ``.casadi`` files)."""
     gen = generator(tc)
-    key = _digest(generator_key(tc), spec.text, _source("wrapper.c"), GENERATED_FLAGS, tc.python_include)
+    # this file too: it holds the compile commands and the macros passed to wrapper.c
+    key = _digest(generator_key(tc), spec.text, _source("wrapper.c"), _source("build.py"), GENERATED_FLAGS,
+                  tc.python_include)
     final = cache_dir() / f"model-{key[:20]}"
     modname = f"_bp_{key[:20]}"
 
