@@ -98,8 +98,9 @@ def test_ctrl_c_stops_and_saves(tmp_path):
     # the signal must arrive once the integration runs (not during start-up, which is
     # slower on a loaded machine): retry with a later signal if it came too early
     for delay in (4.0, 10.0, 25.0):
+        # 1e5 s: longer than the last delay even at the compiled backend's few hundred times real time
         p = subprocess.Popen([sys.executable, "-m", "bike_pin", "simulate", "free", "--params", "meijaard2007",
-                              "--duration", "1000", "--out", str(f), "--json", "--quiet"],
+                              "--duration", "100000", "--out", str(f), "--json", "--quiet"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(delay)
         p.send_signal(signal.SIGINT)
@@ -110,4 +111,4 @@ def test_ctrl_c_stops_and_saves(tmp_path):
     d = json.loads(out)
     assert d["status"] == "interrupted", err
     r = SimulationResult.load(f)
-    assert r.status == "interrupted" and 0 < r.t[-1] < 1000
+    assert r.status == "interrupted" and 0 < r.t[-1] < 100000
