@@ -23,9 +23,10 @@ backend: $(STAMP)
 	$(PY) -W ignore -c "import bike_pin; [bike_pin.build_model(p, backend='compiled') for p in ('seed', 'meijaard2007')]"
 
 # the suite on the default (compiled) backend, then the physics tests again on the numpy reference
+# (the docs are generated on the default backend: their round-off-level digits differ on the other)
 test: backend
 	$(PY) -m pytest -q -ra
-	BIKE_PIN_BACKEND=numpy $(PY) -m pytest -q -ra --ignore=tests/test_compiled.py
+	BIKE_PIN_BACKEND=numpy $(PY) -m pytest -q -ra --ignore=tests/test_compiled.py --ignore=tests/test_docs.py
 
 bench: backend
 	$(PY) benchmarks/run.py
