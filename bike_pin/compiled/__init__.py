@@ -56,8 +56,8 @@ derivatives w.r.t. the parameters are available to optimizers from
 Builds and cache
 ----------------
 Built automatically on first use (:mod:`bike_pin.compiled.build`): the
-generator once per toolchain (a few minutes), the generated C once per
-structure (about a minute), in the per-user cache ``~/.cache/bike_pin``
+generator once per toolchain (one to a few minutes), the generated C once per
+structure (tens of seconds), in the per-user cache ``~/.cache/bike_pin``
 (``$BIKE_PIN_CACHE_DIR`` overrides it), keyed by the sources, the model
 structure and the ``pin``/``casadi``/Python/compiler versions; concurrent
 processes serialize on a file lock and builds are published by an atomic

@@ -4,12 +4,12 @@ Two builds, both cached under :func:`cache_dir`:
 
 1. the **generator** (``generator.cpp`` compiled against Pinocchio's and
    CasADi's headers from the ``pin`` and ``casadi`` wheels, linked to the
-   wheel's ``libcasadi``): one per toolchain, a few minutes;
+   wheel's ``libcasadi``): one per toolchain, one to a few minutes;
 2. the **model build**: the generator run on a model specification
    (:mod:`bike_pin.compiled.spec`) writes C and serialized CasADi Functions;
    the C and ``wrapper.c`` are compiled (in parallel) into a CPython
-   extension.  One per model *structure* (rider or not, zero pattern), about
-   a minute; a new parameter set of the same structure builds nothing.
+   extension.  One per model *structure* (rider or not, zero pattern), tens
+   of seconds; a new parameter set of the same structure builds nothing.
 
 Each build directory is keyed by a SHA-256 of everything that changes its
 result (sources, specification, ``pin``/``casadi``/Python versions, compiler
@@ -226,7 +226,7 @@ def generator(tc: Toolchain) -> Path:
     final = cache_dir() / f"generator-{key[:20]}"
 
     def build(tmp: Path) -> dict:
-        _notice(f"building the compiled-dynamics generator (one time, a few minutes) in {final}")
+        _notice(f"building the compiled-dynamics generator (one time, one to a few minutes) in {final}")
         src = tmp / "generator.cpp"
         src.write_bytes(_source("generator.cpp"))
         cmd = [tc.cxx, *GENERATOR_FLAGS, *PINOCCHIO_DEFINES, *[f"-I{d}" for d in tc.include_dirs],
@@ -249,7 +249,7 @@ def model_build(spec, tc: Toolchain) -> Path:
     modname = f"_bp_{key[:20]}"
 
     def build(tmp: Path) -> dict:
-        _notice(f"building the compiled dynamics of this bicycle structure (one time, ~1 min) in {final}")
+        _notice(f"building the compiled dynamics of this bicycle structure (one time, tens of seconds) in {final}")
         (tmp / "spec.txt").write_text(spec.text)
         t0 = time.perf_counter()
         out = _run([str(gen), str(tmp / "spec.txt"), str(tmp)], "running the generator")
