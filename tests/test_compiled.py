@@ -306,7 +306,7 @@ def test_cli_reports_a_missing_compiler_in_one_line(monkeypatch, tmp_path, capsy
 
 
 @pytest.mark.slow
-def test_concurrent_builds_do_not_collide(models, tmp_path):
+def test_concurrent_builds_do_not_collide(pairs, tmp_path):
     """Two processes need the same new build: one builds it, the other waits and reuses it."""
     tc = build_mod.toolchain()
     real = build_mod.cache_dir() / f"generator-{build_mod.generator_key(tc)[:20]}"
