@@ -604,7 +604,9 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
                     ts.append(next_out)
                     next_out += dt_out
                 if ts:  # one dense-output call per step, not per sample
-                    out_t.extend(ts); out_y.extend(np.ascontiguousarray(sol(np.array(ts)).T)); out_law.extend([seg.law] * len(ts))
+                    out_t.extend(ts)
+                    out_y.extend(np.ascontiguousarray(sol(np.array(ts)).T))
+                    out_law.extend([seg.law] * len(ts))
                 g_old = g_new
                 cur["t"] = t_lim
                 if progress is not None:

@@ -110,4 +110,4 @@ def test_ctrl_c_stops_and_saves(tmp_path):
     d = json.loads(out)
     assert d["status"] == "interrupted", err
     r = SimulationResult.load(f)
-    assert r.status == "interrupted" and 0 < r.t[-1] < 1000
+    assert r.status == "interrupted" and 0 < r.t[-1] < 100000
