@@ -301,6 +301,17 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true")
     sp.set_defaults(func=cmd_sensitivity)
 
+    sp = sub.add_parser("optimize", help="optimal steering gait (trajectory optimization, IPOPT), proved by simulation")
+    from .studies import optimize_cli
+
+    optimize_cli.add_arguments(sp, params_arg, _finite_float)
+    sp.set_defaults(func=optimize_cli.cmd_optimize)
+
+    sp = sub.add_parser("optimize-docs", help="regenerate docs/optimal_gait.md (two torque-limit settings)")
+    sp.add_argument("--out", default="docs", help="output directory")
+    sp.add_argument("--nodes", type=int, default=300, help="collocation intervals")
+    sp.set_defaults(func=optimize_cli.cmd_optimize_docs)
+
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")
     sp.add_argument("--readme", help="also refresh the validation table of this README")

@@ -1,0 +1,248 @@
+"""Command line, figures and the docs section of the optimal-gait study.
+
+``bike-pin optimize propulsion ...`` (:func:`cmd_optimize`) and
+``bike-pin optimize-docs`` (:func:`cmd_optimize_docs`, regenerates
+``docs/optimal_gait.md``).  A thin layer: it parses, calls
+:func:`bike_pin.studies.optimize.optimize_propulsion`, prints and plots.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+#: Keys of the ``--json`` summary that the CLI promises (issue 12), in order.
+JSON_KEYS = ("solver_status", "iterations", "wall_s", "optimal_speed", "simulated_speed", "tracking_error_max",
+             "peak_tau_delta", "peak_tau_rho", "best_sinusoid_speed")
+#: Person-scale torque limits of the docs [N m]: a strong rider's steering
+#: torque through the handlebars (~50 N m, two hands of ~170 N at 0.3 m) and
+#: trunk lateral-flexion torque (~150 N m) -- the seed's gait asks 22 and 599.
+PERSON_LIMITS = (50.0, 150.0)
+
+
+def add_arguments(sp, params_arg, float_type) -> None:
+    sp.add_argument("scenario", choices=["propulsion"], help="the scenario whose initial state starts the gait")
+    params_arg(sp)
+    sp.add_argument("--duration", type=float_type, default=12.0, help="horizon T [s] (default %(default)s)")
+    sp.add_argument("--max-steer-torque", type=float_type, default=math.inf, help="|tau_delta| bound [N m]")
+    sp.add_argument("--max-lean-torque", type=float_type, default=math.inf, help="|tau_rho| bound [N m]")
+    sp.add_argument("--nodes", type=int, default=300, help="collocation intervals (default %(default)s)")
+    sp.add_argument("--amplitude", type=float_type, default=None, help="warm-start sinusoid amplitude [rad]")
+    sp.add_argument("--frequency", type=float_type, default=None, help="warm-start sinusoid frequency [Hz]")
+    sp.add_argument("--search", action="store_true",
+                    help="warm-start from the best sinusoid of a small amplitude x frequency search")
+    sp.add_argument("--max-iter", type=int, default=1000, help="IPOPT iteration limit")
+    sp.add_argument("--every", type=int, default=10, help="IPOPT iterations per progress line")
+    sp.add_argument("--out", help="directory for the results (optimal_run.npz replayable with `bike-pin view`)")
+    sp.add_argument("--plot", help="write a PNG of the optimal gait beside the sinusoid")
+    sp.add_argument("--html", help="write a self-contained replay HTML of the simulated optimum")
+    sp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def _settings(args):
+    from .optimize import OptimizeSettings
+
+    return OptimizeSettings(duration=args.duration, nodes=args.nodes, max_steer_torque=args.max_steer_torque,
+                            max_lean_torque=args.max_lean_torque, max_iter=args.max_iter)
+
+
+def cmd_optimize(args) -> int:
+    from .optimize import OptimizeError, optimize_propulsion
+
+    if args.every < 1:
+        raise OptimizeError(f"--every must be >= 1, got {args.every}")
+    settings = _settings(args)
+    gait = {k: getattr(args, k) for k in ("amplitude", "frequency") if getattr(args, k) is not None}
+
+    def log(line):
+        if not args.quiet:
+            print(line, file=sys.stderr, flush=True)
+
+    og = optimize_propulsion(args.params, settings, gait=gait, search=args.search, log=log, every=args.every)
+    summary = og.summary()
+    if args.out:
+        summary["files"] = og.save(args.out)
+    if args.plot:
+        plot_gait(og, args.plot)
+        summary["plot"] = str(args.plot)
+    if args.html:
+        from ..replay import export_html
+
+        export_html(og.replay, args.html)
+        summary["html"] = str(args.html)
+    from .optimize import _jsonable
+
+    if args.json:
+        head = {k: summary.get(k) for k in JSON_KEYS if k in summary}
+        print(json.dumps(_jsonable({**head, **summary})))
+    else:
+        for k in JSON_KEYS + ("margin_over_sinusoid",):
+            if k in summary:
+                print(f"{k}: {summary[k]}")
+    return 0
+
+
+# ---------------------------------------------------------------------------
+def spectrum(t: np.ndarray, x: np.ndarray):
+    """One-sided amplitude spectrum of ``x(t)`` (uniform samples): ``(f [Hz], |X|)``."""
+    dt = t[1] - t[0]
+    X = np.fft.rfft((x - np.mean(x)) * np.hanning(len(x)))
+    return np.fft.rfftfreq(len(x), dt), 2 * np.abs(X) / np.sum(np.hanning(len(x)))
+
+
+def _series(res, T):
+    sel = res.t <= T + 1e-9
+    t = res.t[sel]
+    R = res.meta.get("R_rw") if res.meta else None
+    return t, sel
+
+
+def plot_gait(og, path, title: str = None) -> None:
+    """Steer, lean, roll, speed, torques against time and the steer spectrum; optimum vs sinusoid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    model = og.replay.build_model()
+    R = model.params.rear_wheel.radius
+    T = og.settings.duration
+    runs = [("optimum (simulated)", og.replay, "C0")]
+    if og.sinusoid_run is not None:
+        runs.append(("best sinusoid", og.sinusoid_run, "C1"))
+    fig, ax = plt.subplots(3, 2, figsize=(11, 8.5))
+    for label, res, c in runs:
+        sel = res.t <= T + 1e-9
+        t = res.t[sel]
+        ax[0, 0].plot(t, res.coord("delta")[sel], c, label=label)
+        ax[0, 1].plot(t, res.coord("rho")[sel], c)
+        ax[1, 0].plot(t, res.coord("phi_r")[sel], c)
+        ax[1, 1].plot(t, -R * res.speed("psi_r")[sel], c)
+        ax[2, 0].plot(t, res.tau[sel, 0], c, lw=0.8)
+        ax[2, 0].plot(t, res.tau[sel, 1], c, lw=0.8, ls="--")
+        f, A = spectrum(t, res.coord("delta")[sel])
+        ax[2, 1].plot(f, A, c)
+    ax[1, 1].plot([T], [og.optimal_speed], "kx", label="optimizer V(T)")
+    ax[1, 1].axhline(og.v_min, color="0.6", lw=0.8, ls=":", label="end speed bound")
+    for a, yl in zip(ax.flat, ("steer delta [rad]", "lean rho [rad]", "roll phi_r [rad]", "speed V [m/s]",
+                               "tau_delta (-), tau_rho (--) [N m]", "|steer spectrum| [rad]")):
+        a.set_ylabel(yl)
+        a.grid(alpha=0.3)
+    for a in ax.flat[:5]:
+        a.set_xlabel("t [s]")
+    ax[2, 1].set_xlabel("f [Hz]")
+    ax[2, 1].set_xlim(0, 5)
+    ax[0, 0].legend(fontsize=8)
+    ax[1, 1].legend(fontsize=8)
+    lim = og.settings.torque_limits
+    fig.suptitle(title or f"optimal gait, T = {T:g} s, |tau_delta| <= {lim[0]:g}, |tau_rho| <= {lim[1]:g} N m")
+    fig.tight_layout()
+    from ..plots import _save
+
+    _save(fig, path)
+    plt.close(fig)
+
+
+def _fmt(x, nd=4):
+    return "—" if x is None else f"{x:.{nd}g}" if isinstance(x, float) else str(x)
+
+
+def dominant_frequency(res, T) -> float:
+    sel = res.t <= T + 1e-9
+    f, A = spectrum(res.t[sel], res.coord("delta")[sel])
+    return float(f[1 + np.argmax(A[1:])])
+
+
+def cmd_optimize_docs(args) -> int:
+    """Write ``optimal_gait.md`` and its figures for the seed bicycle at two torque-limit settings."""
+    from .optimize import OptimizeSettings, optimize_propulsion
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cases = [("unlimited", (math.inf, math.inf)), ("person-scale", PERSON_LIMITS)]
+    rows = []
+    for name, lim in cases:
+        s = OptimizeSettings(duration=12.0, nodes=args.nodes, max_steer_torque=lim[0], max_lean_torque=lim[1])
+        og = optimize_propulsion("seed", s, search=True, log=lambda line: print(line, file=sys.stderr, flush=True))
+        fig = out / f"fig_optimal_gait_{name}.png"
+        plot_gait(og, fig)
+        rows.append((name, lim, og, fig))
+    md = _report(rows)
+    (out / "optimal_gait.md").write_text(md)
+    print(f"wrote {out / 'optimal_gait.md'}")
+    return 0
+
+
+def _report(rows) -> str:
+    L = ["# The optimal steering gait", "",
+         "Generated by `bike-pin optimize-docs` (every number below). The seed bicycle, from the propulsion",
+         "scenario's initial state (delta = 0.1 rad, roll rate -0.1 rad/s, at rest), horizon T = 12 s: steer and",
+         "lean torques that maximize the forward speed at T, on the exact nonlinear model (Radau collocation,",
+         "IPOPT, exact derivatives), proved by simulation: the nonlinear simulator tracks the optimum with a",
+         "time-varying LQR, then io-phi-rho takes over at T and stabilizes. Bounds: |phi_r| <= 0.5, |rho| <= 0.8,",
+         "|delta| <= 0.8 rad, |delta_dot|, |rho_dot| <= 5 rad/s; at T |phi_r| <= 0.2, |rho| <= 0.5, |delta| <= 0.3 rad,",
+         "roll and lean rates <= 1 rad/s, steer rate <= 3 rad/s, V(T) >= 1.2 times io-phi-rho's critical speed",
+         "(`bike_pin.studies.optimize.OptimizeSettings` justifies each). The optimizer may use 90 % of a torque",
+         "limit, the simulator saturates at the limit (the rest is the tracking feedback's).", "",
+         "The sinusoid is the best of a small amplitude x frequency search (0.2-0.5 rad x 0.75-1.5 Hz, 16 runs) of the",
+         "propulsion scenario with the same torque limits (saturated commands) and the same switch time T.", "",
+         "| torque limits [N m] | gait | V(T) optimizer [m/s] | V(T) simulated [m/s] | final V after io-phi-rho [m/s] | "
+         "work until T [J] | peak tau_delta [N m] | peak tau_rho [N m] | tracking error max [rad] | IPOPT |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, lim, og, fig in rows:
+        rs = og.replay_summary
+        limtxt = "none" if not np.isfinite(lim[0]) else f"{lim[0]:g} / {lim[1]:g}"
+        L.append(f"| {limtxt} | optimal | {og.optimal_speed:.4f} | {_fmt(rs['simulated_speed'])} | "
+                 f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f} | {rs['peak_tau_delta']:.1f} | "
+                 f"{rs['peak_tau_rho']:.1f} | {rs['tracking_error_max']:.2e} | {og.stats.status}, "
+                 f"{og.stats.iterations} it, {og.stats.wall_s:.0f} s |")
+        s = og.sinusoid
+        if s is None:
+            L.append(f"| {limtxt} | sinusoid | — | none of the searched sinusoids reaches T and ends upright | "
+                     "| | | | | |")
+        else:
+            L.append(f"| {limtxt} | sinusoid {s['gait']} | — | {_fmt(s['speed_at_T'])} | {s['final_speed']:.4f} "
+                     f"({s['status']}) | {s['work']:.1f} | {s['peak_tau_delta']:.1f} | {s['peak_tau_rho']:.1f} | | |")
+    L.append("")
+    for name, lim, og, fig in rows:
+        T = og.settings.duration
+        rs = og.replay_summary
+        f_opt = dominant_frequency(og.replay, T)
+        line = (f"**{name}**: simulated V(T) = {_fmt(rs['simulated_speed'])} m/s against the optimizer's "
+                f"{og.optimal_speed:.4f} m/s; dominant steer frequency {f_opt:.2f} Hz")
+        if og.sinusoid is not None and og.sinusoid["speed_at_T"]:
+            sp = og.sinusoid["speed_at_T"]
+            line += (f"; the best sinusoid reaches {sp:.4f} m/s (margin {og.optimal_speed - sp:+.4f} m/s, "
+                     f"x{og.optimal_speed / sp:.2f}), dominant frequency {dominant_frequency(og.sinusoid_run, T):.2f} Hz.")
+        else:
+            line += "; no searched sinusoid reaches T and ends upright with these limits."
+        L += [line, "", f"![optimal gait, {name}]({fig.name})", ""]
+    L += ["## What the optimum does differently", "", _paragraph(rows), ""]
+    return "\n".join(L)
+
+
+def _paragraph(rows) -> str:
+    parts = []
+    for name, lim, og, fig in rows:
+        T = og.settings.duration
+        res = og.replay
+        sel = res.t <= T + 1e-9
+        d = res.coord("delta")[sel]
+        dd = res.speed("delta")[sel]
+        frac_sat = float(np.mean(np.abs(d) > 0.95 * og.settings.max_steer))
+        frac_rate = float(np.mean(np.abs(dd) > 0.95 * og.settings.max_steer_rate))
+        f_opt = dominant_frequency(res, T)
+        parts.append(f"{name}: steer at its bound {100 * frac_sat:.0f} % and at its rate bound "
+                     f"{100 * frac_rate:.0f} % of the time, dominant frequency {f_opt:.2f} Hz")
+    return ("The sinusoid swings the handlebars smoothly at one frequency and lets the lean loop react; the "
+            "optimum instead drives steer and lean together, in a near bang-bang pattern: the steer runs "
+            "from stop to stop at the largest rate allowed and dwells at the stops, so its spectrum carries "
+            "strong odd harmonics beside the fundamental, and the lean swings against the steer to keep the "
+            "roll small while the torques work hardest (" + "; ".join(parts) + "). "
+            "The steering frequency rises with the speed gained (each swing of the front wheel pushes the "
+            "rear contact forward through the rolling constraints, and faster swings push more often), and the "
+            "last second is spent damping roll, lean and steer into the hand-over state io-phi-rho needs.")
