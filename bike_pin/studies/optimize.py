@@ -179,10 +179,14 @@ def dynamics_functions(model: BicycleModel):
     """
     try:
         from ..compiled import casadi_functions
-    except ImportError as exc:  # the compiled backend is not installed on this branch
-        raise OptimizeError("the gait optimization needs the compiled backend's CasADi functions "
-                            f"(bike_pin.compiled.casadi_functions): {exc}") from None
-    return casadi_functions(model)
+    except ImportError as exc:  # pragma: no cover - part of the package
+        raise OptimizeError(f"the gait optimization needs bike_pin.compiled: {exc}") from None
+    from ..compiled import BuildError
+
+    try:
+        return casadi_functions(model)
+    except BuildError as exc:
+        raise OptimizeError(f"the gait optimization needs the compiled backend's CasADi functions: {exc}") from None
 
 
 def _ca():
@@ -193,16 +197,11 @@ def _ca():
     return casadi
 
 
-#: Cache of the compiled per-point functions (one shared library per set of dynamics).
-CACHE_ENV = "BIKE_PIN_CACHE"
-
-
 def _cache_dir() -> Path:
-    import os
+    """``<bike_pin build cache>/optimize`` (the compiled backend's cache directory)."""
+    from ..compiled import cache_dir
 
-    base = os.environ.get(CACHE_ENV) or os.path.join(os.environ.get("XDG_CACHE_HOME") or
-                                                      os.path.join(os.path.expanduser("~"), ".cache"), "bike_pin")
-    return Path(base) / "optimize"
+    return Path(cache_dir()) / "optimize"
 
 
 def point_functions(model: BicycleModel, functions, compile: bool = True):
@@ -937,9 +936,11 @@ class OptimalGait:
                "wall_s": self.stats.wall_s, "optimal_speed": self.optimal_speed,
                "simulated_speed": rs["simulated_speed"], "tracking_error_max": rs["tracking_error_max"],
                "peak_tau_delta": rs["peak_tau_delta"], "peak_tau_rho": rs["peak_tau_rho"]}
-        if self.sinusoid is not None:
-            out["best_sinusoid_speed"] = self.sinusoid["speed_at_T"]
-            out["margin_over_sinusoid"] = self.optimal_speed - self.sinusoid["speed_at_T"]
+        if self.sinusoid_rows:
+            # a comparison ran; None when no sinusoid reached T and ended upright
+            best = self.sinusoid["speed_at_T"] if self.sinusoid is not None else None
+            out["best_sinusoid_speed"] = best
+            out["margin_over_sinusoid"] = None if best is None else self.optimal_speed - best
         out.update({"params": self.params, "settings": self.settings.to_dict(), "solver_success": self.stats.success,
                     "objective": self.stats.objective, "max_constraint_violation": self.stats.max_violation,
                     "end_speed_min": self.v_min, "replay": rs,

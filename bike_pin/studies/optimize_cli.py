@@ -32,8 +32,9 @@ def add_arguments(sp, params_arg, float_type) -> None:
     sp.add_argument("--nodes", type=int, default=300, help="collocation intervals (default %(default)s)")
     sp.add_argument("--amplitude", type=float_type, default=None, help="warm-start sinusoid amplitude [rad]")
     sp.add_argument("--frequency", type=float_type, default=None, help="warm-start sinusoid frequency [Hz]")
-    sp.add_argument("--search", action="store_true",
-                    help="warm-start from the best sinusoid of a small amplitude x frequency search")
+    sp.add_argument("--seed-gait", action="store_true",
+                    help="warm-start from and compare with the seed's sinusoid instead of the best of a small "
+                         "amplitude x frequency search (the default unless --amplitude/--frequency are given)")
     sp.add_argument("--max-iter", type=int, default=1000, help="IPOPT iteration limit")
     sp.add_argument("--every", type=int, default=10, help="IPOPT iterations per progress line")
     sp.add_argument("--out", help="directory for the results (optimal_run.npz replayable with `bike-pin view`)")
@@ -62,7 +63,8 @@ def cmd_optimize(args) -> int:
         if not args.quiet:
             print(line, file=sys.stderr, flush=True)
 
-    og = optimize_propulsion(args.params, settings, gait=gait, search=args.search, log=log, every=args.every)
+    search = not gait and not args.seed_gait
+    og = optimize_propulsion(args.params, settings, gait=gait or None, search=search, log=log, every=args.every)
     summary = og.summary()
     if args.out:
         summary["files"] = og.save(args.out)
@@ -92,13 +94,6 @@ def spectrum(t: np.ndarray, x: np.ndarray):
     dt = t[1] - t[0]
     X = np.fft.rfft((x - np.mean(x)) * np.hanning(len(x)))
     return np.fft.rfftfreq(len(x), dt), 2 * np.abs(X) / np.sum(np.hanning(len(x)))
-
-
-def _series(res, T):
-    sel = res.t <= T + 1e-9
-    t = res.t[sel]
-    R = res.meta.get("R_rw") if res.meta else None
-    return t, sel
 
 
 def plot_gait(og, path, title: str = None) -> None:
