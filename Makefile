@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench reproduce venv backend clean
+.PHONY: demo test bench reproduce optimal-gait venv backend clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -30,6 +30,10 @@ bench: backend
 
 reproduce: $(STAMP)
 	$(VENV)/bin/bike-pin reproduce --out docs --readme README.md
+
+# docs/optimal_gait.md: the optimal gait at two torque-limit settings (~10 min on 2 cores)
+optimal-gait: backend
+	$(VENV)/bin/bike-pin optimize-docs --out docs
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

@@ -344,12 +344,14 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies import optimize_cli
 
     optimize_cli.add_arguments(sp, params_arg, _finite_float)
-    sp.set_defaults(func=optimize_cli.cmd_optimize)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(optimize_cli.cmd_optimize))
 
     sp = sub.add_parser("optimize-docs", help="regenerate docs/optimal_gait.md (two torque-limit settings)")
     sp.add_argument("--out", default="docs", help="output directory")
     sp.add_argument("--nodes", type=int, default=300, help="collocation intervals")
-    sp.set_defaults(func=optimize_cli.cmd_optimize_docs)
+    _backend_arg(sp)
+    sp.set_defaults(func=_uses_backend(optimize_cli.cmd_optimize_docs))
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory")
