@@ -444,6 +444,19 @@ def _sinusoid_summary(model, res, gait, duration) -> dict:
             "peak_tau_rho": float(np.max(np.abs(res.tau[sel, 1])))}
 
 
+def _failed_row(gait, message) -> dict:
+    return {"gait": gait, "status": "failed", "message": message, "reached_T": False, "success": False,
+            "speed_at_T": None, "final_speed": None, "work": None, "peak_tau_delta": None, "peak_tau_rho": None}
+
+
+def _try_sinusoid(params, gait, duration, limits):
+    """:func:`run_sinusoid`; a run that leaves the model's domain is a failed row, not an exception."""
+    try:
+        return run_sinusoid(params, gait, duration, limits)
+    except ModelError as exc:
+        return None, _failed_row(gait, str(exc))
+
+
 def search_sinusoids(params, duration: float, limits, grid: Optional[dict] = None,
                      progress: Optional[Callable[[str], None]] = None) -> List[dict]:
     """Run the sinusoids of a small grid (through the scenario API); one summary per point.
@@ -458,12 +471,7 @@ def search_sinusoids(params, duration: float, limits, grid: Optional[dict] = Non
     rows = []
     for vals in itertools.product(*(grid[n] for n in names)):
         gait = dict(zip(names, vals))
-        try:
-            _, s = run_sinusoid(params, gait, duration, limits)
-        except ModelError as exc:  # a run that leaves the model's domain is a failed row, not a lost search
-            s = {"gait": gait, "status": "failed", "message": str(exc), "reached_T": False, "success": False,
-                 "speed_at_T": None, "final_speed": None, "work": None, "peak_tau_delta": None,
-                 "peak_tau_rho": None}
+        s = _try_sinusoid(params, gait, duration, limits)[1]
         rows.append(s)
         if progress is not None:
             progress(f"sinusoid {gait}: {s['status']}, V(T) = {s['speed_at_T']}")
@@ -479,7 +487,7 @@ def best_sinusoid(params, duration: float, limits, gait: Optional[dict] = None, 
     no gait reaches T and ends upright.
     """
     if gait is not None:
-        rows = [run_sinusoid(params, gait, duration, limits)[1]]
+        rows = [_try_sinusoid(params, gait, duration, limits)[1]]
     else:
         rows = search_sinusoids(params, duration, limits, grid, progress)
     ok = [r for r in rows if r["success"] and r["speed_at_T"] is not None]
@@ -872,9 +880,12 @@ def replay(model: BicycleModel, traj: Trajectory, settings: OptimizeSettings, fu
     segs = [Segment(T, track, "tv-lqr"),
             Segment(T + settle, _Saturated(make_io_law(model, "io-phi-rho"), limits), "io-phi-rho")]
     nq = model.nq
-    res = simulate(model, traj.y0[:nq], traj.y0[nq:], segments=segs, progress=progress,
-                   max_step=min(0.05, traj.h), meta={"scenario": "optimal-gait", "params": model.params.name,
-                                                     "settings": settings.to_dict()})
+    try:
+        res = simulate(model, traj.y0[:nq], traj.y0[nq:], segments=segs, progress=progress,
+                       max_step=min(0.05, traj.h), meta={"scenario": "optimal-gait", "params": model.params.name,
+                                                         "settings": settings.to_dict()})
+    except ModelError as exc:
+        raise OptimizeError(f"the replay of the optimum left the model's domain: {exc}") from None
     sel = res.t <= T + 1e-9
     err = np.array([track.state(q, v) - track.reference(t) for t, q, v in zip(res.t[sel], res.q[sel], res.v[sel])])
     R = model.params.rear_wheel.radius

@@ -220,24 +220,65 @@ def _report(rows) -> str:
     return "\n".join(L)
 
 
+def gait_features(og) -> dict:
+    """Shape of the simulated optimum until T: frequency, harmonics, time at the bounds."""
+    T = og.settings.duration
+    res = og.replay
+    sel = res.t <= T + 1e-9
+    t, d = res.t[sel], res.coord("delta")[sel]
+    f, A = spectrum(t, d)
+    k1 = 1 + int(np.argmax(A[1:]))
+    k3 = int(np.argmin(np.abs(f - 3 * f[k1])))
+    lim = og.settings.torque_limits
+    tr = np.abs(res.tau[sel, 1])
+    return {"f_dominant": float(f[k1]), "third_harmonic": float(A[k3] / A[k1]),
+            "steer_max": float(np.max(np.abs(d))),
+            "steer_at_bound": float(np.mean(np.abs(d) > 0.95 * og.settings.max_steer)),
+            "lean_torque_at_limit": float(np.mean(tr > 0.85 * lim[1])) if np.isfinite(lim[1]) else None,
+            "roll_max": float(np.max(np.abs(res.coord("phi_r")[sel]))),
+            "lean_max": float(np.max(np.abs(res.coord("rho")[sel]))),
+            "mean_power": float(res.work[np.searchsorted(res.t, T - 1e-9)] / T)}
+
+
+def sinusoid_features(og) -> dict:
+    T = og.settings.duration
+    res = og.sinusoid_run
+    sel = res.t <= T + 1e-9
+    f, A = spectrum(res.t[sel], res.coord("delta")[sel])
+    return {"f_dominant": float(f[1 + int(np.argmax(A[1:]))]),
+            "roll_max": float(np.max(np.abs(res.coord("phi_r")[sel]))),
+            "steer_max": float(np.max(np.abs(res.coord("delta")[sel]))),
+            "mean_power": float(res.work[np.searchsorted(res.t, T - 1e-9)] / T)}
+
+
 def _paragraph(rows) -> str:
-    parts = []
+    out = []
     for name, lim, og, fig in rows:
-        T = og.settings.duration
-        res = og.replay
-        sel = res.t <= T + 1e-9
-        d = res.coord("delta")[sel]
-        dd = res.speed("delta")[sel]
-        frac_sat = float(np.mean(np.abs(d) > 0.95 * og.settings.max_steer))
-        frac_rate = float(np.mean(np.abs(dd) > 0.95 * og.settings.max_steer_rate))
-        f_opt = dominant_frequency(res, T)
-        parts.append(f"{name}: steer at its bound {100 * frac_sat:.0f} % and at its rate bound "
-                     f"{100 * frac_rate:.0f} % of the time, dominant frequency {f_opt:.2f} Hz")
-    return ("The sinusoid swings the handlebars smoothly at one frequency and lets the lean loop react; the "
-            "optimum instead drives steer and lean together, in a near bang-bang pattern: the steer runs "
-            "from stop to stop at the largest rate allowed and dwells at the stops, so its spectrum carries "
-            "strong odd harmonics beside the fundamental, and the lean swings against the steer to keep the "
-            "roll small while the torques work hardest (" + "; ".join(parts) + "). "
-            "The steering frequency rises with the speed gained (each swing of the front wheel pushes the "
-            "rear contact forward through the rolling constraints, and faster swings push more often), and the "
-            "last second is spent damping roll, lean and steer into the hand-over state io-phi-rho needs.")
+        g = gait_features(og)
+        sn = sinusoid_features(og) if og.sinusoid_run is not None else None
+        txt = (f"*{name}*: the steer's dominant frequency is {g['f_dominant']:.2f} Hz")
+        if sn is not None:
+            same = abs(g["f_dominant"] - sn["f_dominant"]) < 0.15
+            txt += (f" ({'about the same as' if same else 'against'} the sinusoid's {sn['f_dominant']:.2f} Hz)")
+        txt += (f"; the steer reaches {g['steer_max']:.2f} rad and spends {100 * g['steer_at_bound']:.0f} % of the "
+                f"time within 5 % of its {og.settings.max_steer:g} rad stop"
+                + (" (a flat-topped wave)" if g["steer_at_bound"] > 0.15 else "")
+                + f"; its third harmonic is {g['third_harmonic']:.2f} of the fundamental")
+        if g["lean_torque_at_limit"] is not None:
+            txt += (f"; the lean torque is within 15 % of its limit {100 * g['lean_torque_at_limit']:.0f} % of the "
+                    "time" + (" (bang-bang, the mark of an optimum with a bounded input)"
+                              if g["lean_torque_at_limit"] > 0.3 else ""))
+        txt += f"; roll up to {g['roll_max']:.2f} rad, lean up to {g['lean_max']:.2f} rad"
+        if sn is not None:
+            txt += f" (sinusoid: roll {sn['roll_max']:.2f} rad)"
+        txt += f"; mean input power {g['mean_power']:.0f} W"
+        if sn is not None:
+            txt += f" against the sinusoid's {sn['mean_power']:.1f} W"
+        out.append(txt + ".")
+    return ("The sinusoid swings the handlebars smoothly and leaves the "
+            "lean to a linear balance loop; the optimum drives steer, lean and roll far wider, out to the bounds "
+            "the problem sets, and puts in far more work per cycle. In numbers (the simulated optimum until T):\n\n- " + "\n- ".join(out) +
+            "\n\nThe speed of the optimum oscillates within each cycle once the roll swings are large; the "
+            "optimizer maximizes the speed at the instant T, and io-phi-rho then settles the bicycle at the final "
+            "speed of the table. IPOPT finds a local optimum: the result depends on the warm start (the best "
+            "sinusoid of the search here), and a different start can end in a different local optimum.")
