@@ -121,3 +121,15 @@ def test_cli_optimize_bad_input_is_one_line(capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nodes" in err[0]
+
+
+def test_optimal_gait_doc_is_generated_and_its_figures_exist():
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "optimal_gait.md").read_text()
+    assert "bike-pin optimize-docs" in doc
+    figs = re.findall(r"\]\(([^)]+\.png)\)", doc)
+    assert len(figs) == 2
+    for fig in figs:
+        assert (Path(__file__).resolve().parents[1] / "docs" / fig).exists(), fig

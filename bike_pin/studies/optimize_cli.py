@@ -134,7 +134,9 @@ def plot_gait(og, path, title: str = None) -> None:
     ax[0, 0].legend(fontsize=8)
     ax[1, 1].legend(fontsize=8)
     lim = og.settings.torque_limits
-    fig.suptitle(title or f"optimal gait, T = {T:g} s, |tau_delta| <= {lim[0]:g}, |tau_rho| <= {lim[1]:g} N m")
+    limtxt = ("unlimited torques" if not np.all(np.isfinite(lim))
+              else f"|tau_delta| <= {lim[0]:g}, |tau_rho| <= {lim[1]:g} N m")
+    fig.suptitle(title or f"optimal gait, T = {T:g} s, {limtxt}")
     fig.tight_layout()
     from ..plots import _save
 
@@ -144,6 +146,10 @@ def plot_gait(og, path, title: str = None) -> None:
 
 def _fmt(x, nd=4):
     return "—" if x is None else f"{x:.{nd}g}" if isinstance(x, float) else str(x)
+
+
+def _speed(x):
+    return "—" if x is None else f"{x:.4f}"
 
 
 def dominant_frequency(res, T) -> float:
@@ -184,14 +190,15 @@ def _report(rows) -> str:
          "(`bike_pin.studies.optimize.OptimizeSettings` justifies each). The optimizer may use 90 % of a torque",
          "limit, the simulator saturates at the limit (the rest is the tracking feedback's).", "",
          "The sinusoid is the best of a small amplitude x frequency search (0.2-0.5 rad x 0.75-1.5 Hz, 16 runs) of the",
-         "propulsion scenario with the same torque limits (saturated commands) and the same switch time T.", "",
+         "propulsion scenario with the same torque limits (saturated commands) and the same switch time T; the",
+         "sinusoids are runs of the scenario as it is, not held to the optimizer's state bounds.", "",
          "| torque limits [N m] | gait | V(T) optimizer [m/s] | V(T) simulated [m/s] | final V after io-phi-rho [m/s] | "
          "work until T [J] | peak tau_delta [N m] | peak tau_rho [N m] | tracking error max [rad] | IPOPT |",
          "|---|---|---|---|---|---|---|---|---|---|"]
     for name, lim, og, fig in rows:
         rs = og.replay_summary
         limtxt = "none" if not np.isfinite(lim[0]) else f"{lim[0]:g} / {lim[1]:g}"
-        L.append(f"| {limtxt} | optimal | {og.optimal_speed:.4f} | {_fmt(rs['simulated_speed'])} | "
+        L.append(f"| {limtxt} | optimal | {og.optimal_speed:.4f} | {_speed(rs['simulated_speed'])} | "
                  f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f} | {rs['peak_tau_delta']:.1f} | "
                  f"{rs['peak_tau_rho']:.1f} | {rs['tracking_error_max']:.2e} | {og.stats.status}, "
                  f"{og.stats.iterations} it, {og.stats.wall_s:.0f} s |")
@@ -200,14 +207,14 @@ def _report(rows) -> str:
             L.append(f"| {limtxt} | sinusoid | — | none of the searched sinusoids reaches T and ends upright | "
                      "| | | | | |")
         else:
-            L.append(f"| {limtxt} | sinusoid {s['gait']} | — | {_fmt(s['speed_at_T'])} | {s['final_speed']:.4f} "
+            L.append(f"| {limtxt} | sinusoid {s['gait']} | — | {_speed(s['speed_at_T'])} | {s['final_speed']:.4f} "
                      f"({s['status']}) | {s['work']:.1f} | {s['peak_tau_delta']:.1f} | {s['peak_tau_rho']:.1f} | | |")
     L.append("")
     for name, lim, og, fig in rows:
         T = og.settings.duration
         rs = og.replay_summary
         f_opt = dominant_frequency(og.replay, T)
-        line = (f"**{name}**: simulated V(T) = {_fmt(rs['simulated_speed'])} m/s against the optimizer's "
+        line = (f"**{name}**: simulated V(T) = {_speed(rs['simulated_speed'])} m/s against the optimizer's "
                 f"{og.optimal_speed:.4f} m/s; dominant steer frequency {f_opt:.2f} Hz")
         if og.sinusoid is not None and og.sinusoid["speed_at_T"]:
             sp = og.sinusoid["speed_at_T"]
@@ -237,7 +244,13 @@ def gait_features(og) -> dict:
             "lean_torque_at_limit": float(np.mean(tr > 0.85 * lim[1])) if np.isfinite(lim[1]) else None,
             "roll_max": float(np.max(np.abs(res.coord("phi_r")[sel]))),
             "lean_max": float(np.max(np.abs(res.coord("rho")[sel]))),
+            "lean_f_dominant": _dominant(t, res.coord("rho")[sel]),
             "mean_power": float(res.work[np.searchsorted(res.t, T - 1e-9)] / T)}
+
+
+def _dominant(t, x) -> float:
+    f, A = spectrum(t, x)
+    return float(f[1 + int(np.argmax(A[1:]))])
 
 
 def sinusoid_features(og) -> dict:
@@ -248,6 +261,8 @@ def sinusoid_features(og) -> dict:
     return {"f_dominant": float(f[1 + int(np.argmax(A[1:]))]),
             "roll_max": float(np.max(np.abs(res.coord("phi_r")[sel]))),
             "steer_max": float(np.max(np.abs(res.coord("delta")[sel]))),
+            "lean_max": float(np.max(np.abs(res.coord("rho")[sel]))),
+            "lean_f_dominant": _dominant(res.t[sel], res.coord("rho")[sel]),
             "mean_power": float(res.work[np.searchsorted(res.t, T - 1e-9)] / T)}
 
 
@@ -260,7 +275,9 @@ def _paragraph(rows) -> str:
         if sn is not None:
             same = abs(g["f_dominant"] - sn["f_dominant"]) < 0.15
             txt += (f" ({'about the same as' if same else 'against'} the sinusoid's {sn['f_dominant']:.2f} Hz)")
-        txt += (f"; the steer reaches {g['steer_max']:.2f} rad and spends {100 * g['steer_at_bound']:.0f} % of the "
+        txt += (f"; the steer reaches {g['steer_max']:.2f} rad"
+                + (f" (sinusoid: {sn['steer_max']:.2f} rad)" if sn is not None else "")
+                + f" and spends {100 * g['steer_at_bound']:.0f} % of the "
                 f"time within 5 % of its {og.settings.max_steer:g} rad stop"
                 + (" (a flat-topped wave)" if g["steer_at_bound"] > 0.15 else "")
                 + f"; its third harmonic is {g['third_harmonic']:.2f} of the fundamental")
@@ -268,16 +285,18 @@ def _paragraph(rows) -> str:
             txt += (f"; the lean torque is within 15 % of its limit {100 * g['lean_torque_at_limit']:.0f} % of the "
                     "time" + (" (bang-bang, the mark of an optimum with a bounded input)"
                               if g["lean_torque_at_limit"] > 0.3 else ""))
+        txt += (f"; the lean's dominant frequency is {g['lean_f_dominant']:.2f} Hz"
+                + (f" (sinusoid: {sn['lean_f_dominant']:.2f} Hz)" if sn is not None else ""))
         txt += f"; roll up to {g['roll_max']:.2f} rad, lean up to {g['lean_max']:.2f} rad"
         if sn is not None:
-            txt += f" (sinusoid: roll {sn['roll_max']:.2f} rad)"
+            txt += f" (sinusoid: roll {sn['roll_max']:.2f}, lean {sn['lean_max']:.2f} rad)"
         txt += f"; mean input power {g['mean_power']:.0f} W"
         if sn is not None:
             txt += f" against the sinusoid's {sn['mean_power']:.1f} W"
         out.append(txt + ".")
-    return ("The sinusoid swings the handlebars smoothly and leaves the "
-            "lean to a linear balance loop; the optimum drives steer, lean and roll far wider, out to the bounds "
-            "the problem sets, and puts in far more work per cycle. In numbers (the simulated optimum until T):\n\n- " + "\n- ".join(out) +
+    return ("The sinusoid swings the handlebars smoothly at one frequency and leaves the lean to a linear "
+            "balance loop; the optimum swings the steer wider, out to its 0.8 rad stop, shapes steer and lean "
+            "torques itself instead of through a fixed loop, and puts in far more work per cycle. In numbers (the simulated optimum until T):\n\n- " + "\n- ".join(out) +
             "\n\nThe speed of the optimum oscillates within each cycle once the roll swings are large; the "
             "optimizer maximizes the speed at the instant T, and io-phi-rho then settles the bicycle at the final "
             "speed of the table. IPOPT finds a local optimum: the result depends on the warm start (the best "
