@@ -43,9 +43,9 @@ import json
 import math
 import time
 import warnings
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
@@ -67,7 +67,6 @@ TRACKING_HEADROOM = 0.9
 #: the unlimited problem bounded and costs below 1e-3 m/s of speed.
 TORQUE_SCALE = (50.0, 150.0)
 TORQUE_WEIGHT = 2e-5
-_DEBUG = False
 
 
 class OptimizeError(ModelError):
@@ -585,7 +584,7 @@ def _indices(model: BicycleModel):
 
 
 def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory, functions=None,
-              v_min: Optional[float] = None, progress=None, every: int = 10, jit: bool = False, compile: bool = True):
+              v_min: Optional[float] = None, progress=None, every: int = 10, compile: bool = True):
     """Transcribe and solve the optimal-gait problem (module docstring).
 
     Parameters
@@ -602,6 +601,8 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
         io-phi-rho critical speed).
     progress : callable ``(iteration, objective, max_violation, wall_s)``, optional
         Called every ``every`` IPOPT iterations.
+    compile : bool
+        Compile the per-point functions to C (:func:`point_functions`).
 
     Returns
     -------
@@ -689,9 +690,6 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
     opts = {"ipopt.max_iter": int(settings.max_iter), "ipopt.tol": settings.tol, "ipopt.print_level": 0,
             "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
             "ipopt.nlp_scaling_method": "gradient-based"}
-    if jit:
-        opts.update({"jit": True, "compiler": "shell", "jit_cleanup": True,
-                     "jit_options": {"flags": ["-O1"], "verbose": False}})
     cb = None
     if progress is not None:
         cb = _Progress(ca, x.shape[0], g.shape[0], lbg, ubg, every, progress)
@@ -701,7 +699,6 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     wall = time.perf_counter() - wall0
     st = solver.stats()
-    if _DEBUG: print({k: v for k, v in st.items() if k.startswith("t_wall") or k.startswith("n_call")})
     xs = np.asarray(sol["x"]).ravel()
     gs = np.asarray(sol["g"]).ravel()
     viol = float(max(np.max(np.maximum(np.maximum(lbg - gs, gs - ubg), 0.0)),
