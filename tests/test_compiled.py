@@ -12,7 +12,7 @@ import pytest
 from conftest import PRESET_NAMES, random_state
 
 import bike_pin
-from bike_pin.compiled import BuildError, CompiledBackendWarning, CompilerNotFoundError, casadi_functions
+from bike_pin.compiled import CompiledBackendWarning, CompilerNotFoundError, casadi_functions
 from bike_pin.compiled import backend as backend_mod
 from bike_pin.compiled import build as build_mod
 from bike_pin.dynamics import numpy_reduced_terms, reduced_terms, rhs_jacobian
@@ -30,8 +30,9 @@ def pairs():
 
 
 def test_default_backend_is_compiled(models):
+    expected = os.environ.get("BIKE_PIN_BACKEND") or "compiled"
     for m in models.values():
-        assert m.backend == "compiled" and m.compiled is not None
+        assert m.backend == expected and (m.compiled is not None) == (expected == "compiled")
 
 
 def test_unknown_backend_lists_valid_ones():
@@ -251,9 +252,11 @@ def test_seed_propulsion_runs_agree(pairs):
     np.testing.assert_allclose(rc.energy, rn.energy, rtol=1e-9)
 
 
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
 @pytest.mark.parametrize("method", ["Radau", "BDF", "LSODA"])
-def test_implicit_integrators_finish_with_the_exact_jacobian(pairs, method):
-    mc, _ = pairs["meijaard2007"]
+def test_implicit_integrators_finish_with_a_jacobian(pairs, method, backend):
+    """Exact Jacobian (compiled) or finite differences of the formula (numpy): a run, no exception."""
+    mc = pairs["meijaard2007"][0 if backend == "compiled" else 1]
     q0 = bike_pin.complete_configuration(mc, mc.create_data(), phi_r=0.02)
     v0 = np.zeros(mc.n_speeds)
     v0[mc.v_names.index("psi_r")] = -5.0 / mc.params.rear_wheel.radius
@@ -303,7 +306,7 @@ def test_cli_reports_a_missing_compiler_in_one_line(monkeypatch, tmp_path, capsy
 
 
 @pytest.mark.slow
-def test_concurrent_builds_do_not_collide(models, tmp_path):
+def test_concurrent_builds_do_not_collide(pairs, tmp_path):
     """Two processes need the same new build: one builds it, the other waits and reuses it."""
     tc = build_mod.toolchain()
     real = build_mod.cache_dir() / f"generator-{build_mod.generator_key(tc)[:20]}"
@@ -353,3 +356,41 @@ def test_projection_tolerance_law_is_that_of_the_numpy_path(pairs):
         want = residual_tolerance(mc, q, HOLONOMIC_TOL)
         got = HOLONOMIC_TOL + a * far + b * float(np.spacing(far))
         assert got == pytest.approx(want, rel=1e-12, abs=1e-30)
+
+
+def test_parameters_next_to_a_bound_still_reveal_their_structure(pairs):
+    """A head angle just below pi/2: scaled up it leaves the valid range, so the spec scales it down."""
+    mc, _ = pairs["seed"]
+    d = mc.params.to_dict()
+    d["geometry"]["head_angle"] = np.pi / 2 - 1e-6
+    params = bike_pin.params.params_from_dict(d, name="upright-head")
+    other_c = bike_pin.build_model(params, backend="compiled")
+    other_n = bike_pin.build_model(params, backend="numpy")
+    assert other_c.compiled.directory == mc.compiled.directory
+    q, v, tau = random_state(other_n, other_n.create_data(), np.random.default_rng(13), steer=0.3)
+    a_ref = numpy_reduced_terms(other_n, other_n.create_data(), q, v).accelerations(tau)
+    a = reduced_terms(other_c, other_c.create_data(), q, v).accelerations(tau)
+    assert np.max(np.abs(a - a_ref)) <= 1e-12 * np.max(np.abs(a_ref))
+
+
+def test_a_failing_compiler_gives_one_line_and_a_log(monkeypatch, tmp_path, capsys):
+    from bike_pin.cli import main
+
+    cc = tmp_path / "broken-c++"
+    cc.write_text('#!/bin/sh\nif [ "$1" = "--version" ]; then echo "broken 1.0"; exit 0; fi\n'
+                  'echo "generator.cpp:1:1: fatal error: no headers" >&2\nexit 1\n')
+    cc.chmod(0o755)
+    monkeypatch.setenv("BIKE_PIN_CXX", str(cc))
+    monkeypatch.setenv("BIKE_PIN_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("BIKE_PIN_BACKEND", raising=False)
+    monkeypatch.setattr(backend_mod, "_WARNED", set())
+    with pytest.warns(CompiledBackendWarning, match="compiling the generator failed"):
+        assert bike_pin.build_model("meijaard2007").backend == "numpy"
+    assert main(["linearize", "--params", "meijaard2007", "--backend", "compiled"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    # the build's progress notice, then the error on one line
+    assert [ln for ln in err if not ln.startswith("bike_pin: building")] == [err[-1]]
+    assert err[-1].startswith("bike-pin: error: compiling the generator failed") and "no headers" in err[-1]
+    log = tmp_path / "cache" / "build-failure.log"
+    assert "broken-c++" in log.read_text()
+    assert [p.name for p in (tmp_path / "cache").iterdir() if ".tmp-" in p.name] == []

@@ -4,12 +4,12 @@ Two builds, both cached under :func:`cache_dir`:
 
 1. the **generator** (``generator.cpp`` compiled against Pinocchio's and
    CasADi's headers from the ``pin`` and ``casadi`` wheels, linked to the
-   wheel's ``libcasadi``): one per toolchain, a few minutes;
+   wheel's ``libcasadi``): one per toolchain, one to a few minutes;
 2. the **model build**: the generator run on a model specification
    (:mod:`bike_pin.compiled.spec`) writes C and serialized CasADi Functions;
    the C and ``wrapper.c`` are compiled (in parallel) into a CPython
-   extension.  One per model *structure* (rider or not, zero pattern), about
-   a minute; a new parameter set of the same structure builds nothing.
+   extension.  One per model *structure* (rider or not, zero pattern), tens
+   of seconds; a new parameter set of the same structure builds nothing.
 
 Each build directory is keyed by a SHA-256 of everything that changes its
 result (sources, specification, ``pin``/``casadi``/Python versions, compiler
@@ -20,7 +20,6 @@ first one and reuse its result, a crash leaves no half-written build.
 """
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
 import os
@@ -34,6 +33,11 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Callable, Dict, List, Optional
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no build (the numpy backend is used)
+    fcntl = None
 
 #: Environment variable: the cache directory (default ``~/.cache/bike_pin``).
 CACHE_ENV = "BIKE_PIN_CACHE_DIR"
@@ -153,11 +157,23 @@ def _digest(*parts) -> str:
     return h.hexdigest()
 
 
+def _failed(what: str, cmd: List[str], returncode: int, output: str) -> BuildError:
+    """A one-line BuildError; the command and the compiler's output go to a log file in the cache."""
+    log = cache_dir() / "build-failure.log"
+    try:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.write_text(f"{what} failed (exit {returncode})\n$ {' '.join(cmd)}\n{output}")
+        where = f"; compiler output in {log}"
+    except OSError:
+        where = ""
+    last = next((ln for ln in reversed(output.strip().splitlines()) if "error" in ln.lower()), "")
+    return BuildError(f"{what} failed (exit {returncode}){where}" + (f": {last.strip()[:200]}" if last else ""))
+
+
 def _run(cmd: List[str], what: str, cwd=None) -> str:
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if out.returncode != 0:
-        tail = "\n".join((out.stderr or out.stdout).strip().splitlines()[-20:])
-        raise BuildError(f"{what} failed (exit {out.returncode}): {' '.join(cmd[:3])} ...\n{tail}")
+        raise _failed(what, cmd, out.returncode, (out.stderr or "") + (out.stdout or ""))
     return out.stdout
 
 
@@ -175,6 +191,8 @@ def build_once(final: Path, builder: Callable[[Path], dict]) -> dict:
     info = final / "build.json"
     if info.exists():
         return json.loads(info.read_text())
+    if fcntl is None:
+        raise BuildError("building the compiled backend needs POSIX file locks (fcntl)")
     final.parent.mkdir(parents=True, exist_ok=True)
     with open(str(final) + ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -208,7 +226,7 @@ def generator(tc: Toolchain) -> Path:
     final = cache_dir() / f"generator-{key[:20]}"
 
     def build(tmp: Path) -> dict:
-        _notice(f"building the compiled-dynamics generator (one time, a few minutes) in {final}")
+        _notice(f"building the compiled-dynamics generator (one time, one to a few minutes) in {final}")
         src = tmp / "generator.cpp"
         src.write_bytes(_source("generator.cpp"))
         cmd = [tc.cxx, *GENERATOR_FLAGS, *PINOCCHIO_DEFINES, *[f"-I{d}" for d in tc.include_dirs],
@@ -224,12 +242,14 @@ def generator(tc: Toolchain) -> Path:
 def model_build(spec, tc: Toolchain) -> Path:
     """Directory of the model build of ``spec`` (extension module and ``.casadi`` files)."""
     gen = generator(tc)
-    key = _digest(generator_key(tc), spec.text, _source("wrapper.c"), GENERATED_FLAGS, tc.python_include)
+    # this file too: it holds the compile commands and the macros passed to wrapper.c
+    key = _digest(generator_key(tc), spec.text, _source("wrapper.c"), _source("build.py"), GENERATED_FLAGS,
+                  tc.python_include)
     final = cache_dir() / f"model-{key[:20]}"
     modname = f"_bp_{key[:20]}"
 
     def build(tmp: Path) -> dict:
-        _notice(f"building the compiled dynamics of this bicycle structure (one time, ~1 min) in {final}")
+        _notice(f"building the compiled dynamics of this bicycle structure (one time, tens of seconds) in {final}")
         (tmp / "spec.txt").write_text(spec.text)
         t0 = time.perf_counter()
         out = _run([str(gen), str(tmp / "spec.txt"), str(tmp)], "running the generator")
@@ -249,13 +269,15 @@ def model_build(spec, tc: Toolchain) -> Path:
                 (cc + ["-c", str(tmp / "gen_main.c"), "-o", str(tmp / "gen_main.o")], "compiling gen_main.c"),
                 (cc + [f"-I{tc.python_include}", *macros, "-c", str(tmp / "wrapper.c"), "-o",
                        str(tmp / "wrapper.o")], "compiling wrapper.c")]
-        procs = [(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), what)
+        procs = [(subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True), what, cmd)
                  for cmd, what in jobs]
-        for p, what in procs:
+        failure = None
+        for p, what, cmd in procs:
             _, err = p.communicate()
-            if p.returncode != 0:
-                tail = "\n".join(err.strip().splitlines()[-20:])
-                raise BuildError(f"{what} failed (exit {p.returncode}):\n{tail}")
+            if p.returncode != 0 and failure is None:
+                failure = _failed(what, cmd, p.returncode, err)
+        if failure is not None:
+            raise failure
         so = tmp / f"{modname}{tc.ext_suffix}"
         _run([tc.cxx, "-shared", str(tmp / "wrapper.o"), str(tmp / "gen_main.o"), str(tmp / "gen_jac.o"),
               "-o", str(so), "-lm"], "linking the extension")
