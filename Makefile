@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench reproduce gait-maps venv backend clean
+.PHONY: demo test bench reproduce gait-maps optimal-gait venv backend clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -37,6 +37,10 @@ reproduce: $(STAMP)
 
 gait-maps: $(STAMP)
 	$(VENV)/bin/bike-pin gait-maps --out docs --resolution 20
+
+# docs/optimal_gait.md: the optimal gait at two torque-limit settings (~10 min on 2 cores)
+optimal-gait: backend
+	$(VENV)/bin/bike-pin optimize-docs --out docs
 
 clean:
 	rm -rf $(VENV) out build *.egg-info
