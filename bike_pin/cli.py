@@ -16,6 +16,8 @@ from typing import List, Optional
 
 import numpy as np
 
+from .outputs import Outputs
+
 #: Exit statuses (documented in the README, "Exit status").
 EXIT_OK = 0          # finished (for simulate: the run reached its final time)
 EXIT_EVENT = 1       # the run ended early on a fall or another terminal event (status != finished)
@@ -80,47 +82,6 @@ def _finite_float(text: str) -> float:
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
     return v
-
-
-class Outputs:
-    """The files one command writes: checked before the work, removed together if one fails.
-
-    ``check(path, flag)`` before computing; ``write(path, fn)`` afterwards
-    (each file itself is written atomically); on an exception inside the
-    ``with`` block every file written so far by this command is removed.
-    """
-
-    def __init__(self):
-        self.planned: List[str] = []
-        self.written: List[str] = []
-
-    def check(self, path, flag: str) -> Optional[str]:
-        if path is None:
-            return None
-        from .simulate import check_output_path
-
-        p = check_output_path(path, flag)
-        ap = os.path.realpath(p)
-        if ap in [os.path.realpath(q) for q in self.planned]:
-            raise CLIError(f"{flag} {p}: the same file is given for two outputs")
-        self.planned.append(p)
-        return p
-
-    def write(self, path, fn) -> None:
-        fn(path)
-        self.written.append(path)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is not None:
-            for p in self.written:
-                try:
-                    os.unlink(p)
-                except OSError:
-                    pass
-        return False
 
 
 def parse_speeds(text: str) -> np.ndarray:

@@ -134,7 +134,8 @@ BAD_CLI = [
     (["reproduce", "--readme", "missing.md", "--out", "docs_out"], "--readme missing.md: no such file"),
     (["reproduce", "--readme", "plain.md", "--out", "docs_out"], "has no validation block"),
     (["reproduce", "--out", "afile"], "not a directory"),
-    (["demo", "--out", "afile", "--quiet"], "File exists"),
+    (["demo", "--out", "afile", "--quiet"], "--out afile: exists and is not a directory"),
+    (["demo", "--out", "afile/sub", "--quiet"], "afile is not a directory"),
     ([], "the following arguments are required"),
 ]
 
@@ -441,6 +442,30 @@ def test_cli_one_failing_output_removes_the_others(capsys, tmp_path, monkeypatch
                                   "--quiet"])
     assert_one_line_error(code, err, "disk full (injected)")
     assert files_in(tmp_path) == before
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_demo_one_failing_output_removes_the_others(capsys, tmp_path, monkeypatch, existing):
+    import bike_pin.replay as replay
+    import bike_pin.scenarios as scenarios
+
+    real_run = scenarios.run
+
+    def short_run(name, params, **kw):  # the demo's run, cut short
+        return real_run(name, params, switch_time=0.2, duration=0.4, **kw)
+
+    def broken(result, path, **kw):
+        raise OSError(f"cannot write {path}: disk full (injected)")
+
+    monkeypatch.setattr(scenarios, "run", short_run)
+    monkeypatch.setattr(replay, "export_html", broken)
+    out = tmp_path / "demo" / "sub"
+    if existing:
+        out.mkdir(parents=True)
+    before = files_in(tmp_path)
+    code, _, err = cli(capsys, ["demo", "--out", str(out), "--quiet"])
+    assert_one_line_error(code, err, "disk full (injected)")
+    assert files_in(tmp_path) == before  # the run and the figure removed, and the directories made for them
 
 
 def test_atomic_write_never_leaves_partial_files(tmp_path):
