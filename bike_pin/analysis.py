@@ -25,6 +25,7 @@ from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .contracts import check_speed
 from .dynamics import reduced_terms
 from .kinematics import project_configuration, reference_configuration
 from .linear import FD_STEP, LinearModel, linearize, mode_sweep, open_loop_mode_sweep, stable_intervals
@@ -51,6 +52,7 @@ def closed_loop_jacobian(model: BicycleModel, law: Optional[Callable], speed: fl
     -------
     ndarray, shape (2m, 2m)
     """
+    speed = check_speed(speed)
     data = model.create_data()
     q0 = reference_configuration(model)
     names = [n for n in model.v_names if n != "psi_r"]

@@ -16,6 +16,7 @@ from typing import List, Optional
 
 import numpy as np
 
+from .contracts import SPEED_LIMIT  # the API's bound on every speed [m/s]
 from .outputs import Outputs
 
 #: Exit statuses (documented in the README, "Exit status").
@@ -25,8 +26,6 @@ EXIT_USAGE = 2       # bad input or an output that cannot be written: one line o
 EXIT_FAILED = 3      # the integration failed (status "failed")
 EXIT_SIGINT = 130    # interrupted by SIGINT (Ctrl-C); what was computed is saved
 EXIT_SIGTERM = 143   # interrupted by SIGTERM; what was computed is saved
-#: Speeds any command accepts [m/s]: beyond every bicycle (and the linear model's numeric range).
-SPEED_LIMIT = 100.0
 
 
 class CLIError(ValueError):

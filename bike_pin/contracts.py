@@ -7,6 +7,8 @@ Lowest layer above :mod:`bike_pin.model`: kinematics and dynamics use it.
 """
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from .model import BicycleData, BicycleModel, ModelError
@@ -44,3 +46,21 @@ def array(name: str, x, shape, names=None) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise StateError(f"{name} must be finite, got {a.tolist()}")
     return a
+
+
+#: Forward speeds every public function accepts [m/s] (the CLI's ``--speed`` range too): beyond
+#: every bicycle, and far inside the range where the linear model's ``v**2`` terms overflow.
+SPEED_LIMIT = 100.0
+
+
+def check_speed(speed, name: str = "speed") -> float:
+    """``speed`` as a float within ``+-SPEED_LIMIT`` [m/s], else :class:`StateError` naming ``name``.
+
+    The one bound on a forward speed, for every public function that takes one.
+    """
+    if isinstance(speed, bool) or not isinstance(speed, numbers.Real):
+        raise StateError(f"{name} must be a number [m/s], got {speed!r}")
+    v = float(speed)
+    if not -SPEED_LIMIT <= v <= SPEED_LIMIT:  # also rejects NaN
+        raise StateError(f"{name} must be finite and within +-{SPEED_LIMIT:g} m/s, got {speed!r}")
+    return v

@@ -31,6 +31,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .contracts import check_speed
 from .dynamics import reduced_terms
 from .kinematics import project_configuration, reference_configuration
 from .model import BicycleModel, ModelError
@@ -38,6 +39,8 @@ from .model import BicycleModel, ModelError
 #: Finite-difference step for the configuration derivatives [rad]; with one
 #: Richardson step the truncation error is ~h^4 ~ 1e-12, round-off ~eps/h.
 FD_STEP = 2e-3
+#: Largest finite-difference step accepted [rad]: beyond, the linearization is no longer local.
+FD_STEP_MAX = 0.1
 
 
 @dataclass(frozen=True)
@@ -73,7 +76,7 @@ class LinearModel:
         Parameters
         ----------
         speed : float
-            Forward speed [m/s].
+            Forward speed [m/s], within ``+-bike_pin.contracts.SPEED_LIMIT``.
         include_cyclic : bool
             If False, drop ``psi_r`` and ``psi_r_dot``: ``psi_r`` is cyclic
             and its speed decouples at upright, so both only add zero
@@ -86,6 +89,7 @@ class LinearModel:
         names : list of str
             State names, ``q`` entries then ``<name>_dot``.
         """
+        speed = check_speed(speed)
         keep = list(range(len(self.names)))
         if not include_cyclic:
             keep = [i for i, n in enumerate(self.names) if n != "psi_r"]
@@ -145,9 +149,10 @@ def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP,
     model : BicycleModel
     speed : float
         Unused by the matrices (they are speed independent); accepted so that
-        ``linearize(model, v).eigenvalues(v)`` reads naturally.  Must be finite.
+        ``linearize(model, v).eigenvalues(v)`` reads naturally.  Checked as every
+        speed is (within ``+-bike_pin.contracts.SPEED_LIMIT`` [m/s]).
     step : float
-        Finite-difference step [rad] (``method="finite-difference"``).
+        Finite-difference step [rad] (``method="finite-difference"``), in ``(0, FD_STEP_MAX]``.
     method : {"exact", "finite-difference"}, optional
         Default: exact where the model has the compiled backend.
 
@@ -155,8 +160,9 @@ def linearize(model: BicycleModel, speed: float = 0.0, step: float = FD_STEP,
     -------
     LinearModel
     """
-    if not np.isfinite(speed):
-        raise ModelError(f"speed must be finite, got {speed!r}")
+    check_speed(speed)
+    if isinstance(step, bool) or not isinstance(step, (int, float, np.floating)) or not 0 < step <= FD_STEP_MAX:
+        raise ModelError(f"step must be a number in (0, {FD_STEP_MAX:g}] rad, got {step!r}")
     if method is None:
         method = "exact" if model.compiled is not None else "finite-difference"
     if method not in LINEARIZATION_METHODS:

@@ -288,7 +288,9 @@ def steady_turn(model, speed: float, yaw_rate: float, rho: float = 0.0, tol: flo
     from .dynamics import reduced_terms
     from .kinematics import project_configuration, reference_configuration
 
-    if not speed > 0:
+    from .contracts import check_speed
+
+    if not check_speed(speed) > 0:
         raise ScenarioError(f"steady turn needs speed > 0, got {speed!r}")
     data = model.create_data()
     ip = model.v_names.index("psi_r")

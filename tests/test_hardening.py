@@ -332,6 +332,25 @@ def test_api_dynamics_contracts(seed):
     np.testing.assert_array_equal(t.accelerations([0.5, 0.0]), t.accelerations_unchecked(np.array([0.5, 0.0])))
 
 
+def test_api_speeds_and_settings_bounded(seed):
+    """One bound on every speed of the API (the CLI's +-100 m/s): 1e200 overflowed in v**2."""
+    from bike_pin.analysis import closed_loop_jacobian
+    from bike_pin.contracts import SPEED_LIMIT, StateError, check_speed
+    from bike_pin.linear import linearize
+    from bike_pin.propulsion import steady_turn
+
+    lin = linearize(seed, 5.0)
+    for bad in (1e200, -101.0, float("nan"), float("inf"), True, "5", None):
+        for f in (lambda: linearize(seed, bad), lambda: lin.eigenvalues(bad), lambda: lin.state_space(bad),
+                  lambda: closed_loop_jacobian(seed, None, bad), lambda: steady_turn(seed, bad, 0.3)):
+            with pytest.raises(StateError, match=r"speed must be (a number|finite and within \+-100 m/s)"):
+                f()
+    assert check_speed(np.float64(SPEED_LIMIT)) == SPEED_LIMIT and check_speed(-3) == -3.0
+    for step in (0.0, -1e-3, 1.0, float("nan"), True):
+        with pytest.raises(ValueError, match=r"step must be a number in \(0, 0.1\] rad"):
+            linearize(seed, 0.0, step=step, method="finite-difference")
+
+
 def test_load_rejects_inconsistent_files(tmp_path, run_file):
     from bike_pin.simulate import ResultFileError, SimulationResult
 
