@@ -49,28 +49,52 @@ class _Parser(argparse.ArgumentParser):
 
 
 def number(low: Optional[float] = None, high: Optional[float] = None, *, low_open: bool = False,
-           high_open: bool = False, unit: str = ""):
-    """argparse ``type=`` for a finite float in a range (``low_open``: ``low`` excluded).
+           high_open: bool = False, unit: str = "", integer: bool = False):
+    """argparse ``type=`` for a finite float (``integer``: an int) in a range (``low_open``: ``low`` excluded).
 
     The one helper for every numeric flag: its error names the valid range.
     """
+    def show(x):
+        return str(int(x)) if integer else f"{x:g}"
+
     parts = []
     if low is not None:
-        parts.append(f"{'>' if low_open else '>='} {low:g}")
+        parts.append(f"{'>' if low_open else '>='} {show(low)}")
     if high is not None:
-        parts.append(f"{'<' if high_open else '<='} {high:g}")
+        parts.append(f"{'<' if high_open else '<='} {show(high)}")
     rng = " and ".join(parts)
 
-    def conv(text: str) -> float:
-        v = _finite_float(text)
+    def conv(text: str):
+        v = _integer(text) if integer else _finite_float(text)
         if ((low is not None and (v < low or (low_open and v == low)))
                 or (high is not None and (v > high or (high_open and v == high)))):
             raise argparse.ArgumentTypeError(f"must be {rng}{' ' + unit if unit else ''}, got {text!r}")
         return v
 
     conv.range_text = rng
-    conv.__name__ = "number"
+    conv.__name__ = "integer" if integer else "number"
     return conv
+
+
+#: Ranges of the study commands' numeric options (checked before any work).
+#: Local Dask worker processes: more than any one machine's cores.
+WORKERS_MAX = 256
+#: Collocation intervals of the gait optimization: 300 is the docs' setting; beyond a few
+#: thousand, IPOPT's memory and time grow out of a command-line run.
+NODES_RANGE = (2, 2000)
+#: IPOPT iterations (and iterations per progress line).
+MAX_ITER_RANGE = (1, 100_000)
+#: Grid points per axis of the gait maps (20: the 400-point maps of the docs).
+RESOLUTION_RANGE = (2, 200)
+#: Seeds of Latin-hypercube samples (NumPy's ``default_rng`` takes non-negative integers).
+SEED_RANGE = (0, 2 ** 32 - 1)
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
 
 
 def _finite_float(text: str) -> float:
@@ -324,14 +348,19 @@ def cmd_sensitivity(args) -> int:
 def cmd_compare_bicycles(args) -> int:
     from .reports.bicycles import compare_bicycles, markdown, to_json
 
+    outputs = Outputs()
+    if args.out:
+        out = outputs.directory(args.out, "--out")
+        if out.is_dir():
+            outputs.check(out / "bicycles.md", "--out")
     rows = compare_bicycles()
     if args.out:
         from .simulate import atomic_write
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
         text = markdown(rows)
-        atomic_write(out / "bicycles.md", lambda f: f.write(text.encode()))
+        with outputs:
+            outputs.make_directory(out)
+            outputs.write(out / "bicycles.md", lambda p: atomic_write(p, lambda f: f.write(text.encode())))
     if args.json:
         print(_dump({"bicycles": to_json(rows), "out": str(Path(args.out) / "bicycles.md") if args.out else None}))
     elif args.out:
@@ -358,6 +387,11 @@ def cmd_sweep(args) -> int:
     both = sorted(set(swept) & set(fixed))
     if both:
         raise SweepError(f"{', '.join(both)} both swept and fixed")
+    outputs = Outputs()
+    outputs.directory(args.out, "--out")
+    outputs.check(_png(args.plot, "--plot"), "--plot")
+    if args.plot and len(swept) < 2:
+        raise SweepError(f"--plot: a gait map needs two swept settings; this sweep varies {swept}")
     show = not args.quiet and sys.stderr.isatty()
     try:
         table = sweep(args.scenario, args.params, grid=grid, samples=args.samples, seed=args.seed,
@@ -367,20 +401,21 @@ def cmd_sweep(args) -> int:
         n = len(load_table(args.out))
         print(f"bike-pin: interrupted; {n} finished points are stored in {args.out}: "
               "rerun the same command to resume", file=sys.stderr)
-        return 130
+        return EXIT_SIGINT
     summary = dict(table.attrs["summary"])
     if args.plot:
         from .studies.maps import plot_gait_map
 
-        for name in table["params"].unique():
-            sub = table[table["params"] == name]
-            path = args.plot
-            if table["params"].nunique() > 1:
-                p = Path(args.plot)
-                path = str(p.with_name(f"{p.stem}-{Path(str(name)).stem}{p.suffix}"))
-            axes = [n for n in [*(grid or {}), *(ranges or {})] if len(set(sub[n])) > 1][:2]
-            plot_gait_map(sub, path, *axes)
-            summary.setdefault("plots", []).append(path)
+        with outputs:  # the table stays (resumable); the figures are written all or none
+            for name in table["params"].unique():
+                sub = table[table["params"] == name]
+                path = args.plot
+                if table["params"].nunique() > 1:
+                    p = Path(args.plot)
+                    path = str(p.with_name(f"{p.stem}-{Path(str(name)).stem}{p.suffix}"))
+                axes = [n for n in swept if len(set(sub[n])) > 1][:2]
+                outputs.write(path, lambda f: plot_gait_map(sub, f, *axes))
+                summary.setdefault("plots", []).append(path)
     if args.json:
         summary["table"] = table.to_dict(orient="records")
         print(_dump(_nan_to_none(summary)))
@@ -416,6 +451,10 @@ def _nan_to_none(obj):
 def cmd_gait_maps(args) -> int:
     from .studies.gait_maps import generate
 
+    outputs = Outputs()
+    outputs.directory(args.out, "--out")
+    if args.cache:
+        outputs.directory(args.cache, "--cache")
     return generate(args.out, resolution=args.resolution, workers=args.workers, scheduler=args.scheduler,
                     cache=args.cache, real_params=args.real_params, quiet=args.quiet,
                     backend=getattr(args, "backend", None))
@@ -458,6 +497,44 @@ def _backend_arg(sp) -> None:
     sp.add_argument("--backend", choices=BACKENDS, default=None,
                     help="dynamics backend (default: compiled where it can be built, else numpy; "
                          "or $BIKE_PIN_BACKEND)")
+
+
+def _optimize_ranges(sp) -> None:
+    """The ranges of ``optimize``'s numeric options, checked at parsing as every other flag.
+
+    The options are declared by :func:`bike_pin.studies.optimize_cli.add_arguments`;
+    the gait's amplitude and frequency take the propulsion scenario's ranges.
+    TODO: pass these types from ``add_arguments`` itself, then drop this function.
+    """
+    from .scenarios import OPTIONS
+
+    scen = {o.name: o for o in OPTIONS}
+    types = {"--nodes": (number(*NODES_RANGE, integer=True), f"{NODES_RANGE[0]} to {NODES_RANGE[1]}"),
+             "--max-iter": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}"),
+             "--every": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}")}
+    for name in ("amplitude", "frequency"):
+        o = scen[name]
+        types["--" + name] = (number(o.low, o.high, low_open=o.low_open, high_open=o.high_open), o.range_text())
+    actions = {flag: a for a in sp._actions for flag in a.option_strings}
+    for flag, (conv, text) in types.items():
+        actions[flag].type = conv
+        actions[flag].help = f"{actions[flag].help}; valid: {text}"
+
+
+def _checked_outputs(cmd):
+    """Check ``--out`` (a directory), ``--plot`` (a PNG) and ``--html`` before ``cmd(args)`` does any work."""
+    import functools
+
+    @functools.wraps(cmd)
+    def run(args):
+        outputs = Outputs()
+        if getattr(args, "out", None):
+            outputs.directory(args.out, "--out")
+        outputs.check(_png(getattr(args, "plot", None), "--plot"), "--plot")
+        outputs.check(getattr(args, "html", None), "--html")
+        return cmd(args)
+
+    return run
 
 
 # ---------------------------------------------------------------------------
@@ -563,15 +640,22 @@ def build_parser() -> argparse.ArgumentParser:
                     help="parameter set (preset or TOML file); repeat for several (default: the scenario's)")
     sp.add_argument("--grid", action="append", default=[], metavar="NAME=A:B:STEP",
                     help="sweep an option over an inclusive grid (or NAME=V1,V2,...); repeat for a product")
-    sp.add_argument("--samples", type=int, help="number of Latin-hypercube samples (with --seed and --range)")
-    sp.add_argument("--seed", type=int, help="seed of the Latin-hypercube samples")
+    from .studies.sweep import MAX_POINTS
+
+    sp.add_argument("--samples", type=number(1, MAX_POINTS, integer=True),
+                    help=f"number of Latin-hypercube samples (with --seed and --range), 1 to {MAX_POINTS}")
+    sp.add_argument("--seed", type=number(*SEED_RANGE, integer=True),
+                    help=f"seed of the Latin-hypercube samples, {SEED_RANGE[0]} to {SEED_RANGE[1]}")
     sp.add_argument("--range", action="append", default=[], metavar="NAME=A:B",
                     help="sample an option within [A, B]; repeat for more dimensions")
-    sp.add_argument("--workers", type=int,
-                    help="worker processes of the local Dask cluster (default: one per core; 0: in this process)")
+    sp.add_argument("--workers", type=number(0, WORKERS_MAX, integer=True),
+                    help=f"worker processes of the local Dask cluster, 0 to {WORKERS_MAX} "
+                         "(default: one per core; 0: in this process)")
     sp.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://host:8786")
-    sp.add_argument("--out", required=True, help="sweep directory (Parquet dataset DIR/points; resumable)")
-    sp.add_argument("--plot", help="write a gait map (PNG) over the first two swept settings")
+    sp.add_argument("--out", required=True,
+                    help="sweep directory (Parquet dataset DIR/points; resumable), created if missing")
+    sp.add_argument("--plot", help="write a gait map (PNG; its directory must exist) over the first two swept "
+                                   "settings; with several --params, one per parameter set (NAME-PARAMS.png)")
     sp.add_argument("--json", action="store_true",
                     help="one JSON object: points, computed, resumed, failed, wall_s, table")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -580,12 +664,15 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=_uses_backend(cmd_sweep))
 
     sp = sub.add_parser("gait-maps", help="regenerate docs/gait_maps.md and its figures (sweeps on Dask)")
-    sp.add_argument("--out", default="docs", help="output directory (default: %(default)s)")
-    sp.add_argument("--resolution", type=int, default=20,
-                    help="grid points per axis (default: %(default)s, 400-point maps)")
-    sp.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: one per core)")
+    sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
+    sp.add_argument("--resolution", type=number(*RESOLUTION_RANGE, integer=True), default=20,
+                    help=f"grid points per axis, {RESOLUTION_RANGE[0]} to {RESOLUTION_RANGE[1]} "
+                         "(default: %(default)s, 400-point maps)")
+    sp.add_argument("--workers", type=number(1, WORKERS_MAX, integer=True),
+                    help=f"worker processes of the local Dask cluster, 1 to {WORKERS_MAX} (default: one per core)")
     sp.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    sp.add_argument("--cache", help="sweep directory kept between runs (default: out/gait_maps_data)")
+    sp.add_argument("--cache", help="sweep directory kept between runs, created if missing "
+                                    "(default: out/gait_maps_data)")
     sp.add_argument("--real-params", default=None,
                     help="parameter set of the real bicycle with a leaning rider (preset or TOML file)")
     sp.add_argument("--quiet", action="store_true")
@@ -594,7 +681,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("compare-bicycles",
                         help="every bicycle shipped with bicycleparameters: bike_pin's linear model beside its own")
-    sp.add_argument("--out", default=None, help="write DIR/bicycles.md (e.g. --out docs); else print it")
+    sp.add_argument("--out", default=None,
+                    help="write DIR/bicycles.md (e.g. --out docs; DIR created if missing); else print it")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_compare_bicycles)
 
@@ -602,14 +690,16 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies import optimize_cli
 
     optimize_cli.add_arguments(sp, params_arg, _finite_float)
+    _optimize_ranges(sp)
     _backend_arg(sp)
-    sp.set_defaults(func=_uses_backend(optimize_cli.cmd_optimize))
+    sp.set_defaults(func=_uses_backend(_checked_outputs(optimize_cli.cmd_optimize)))
 
     sp = sub.add_parser("optimize-docs", help="regenerate docs/optimal_gait.md (two torque-limit settings)")
-    sp.add_argument("--out", default="docs", help="output directory")
-    sp.add_argument("--nodes", type=int, default=300, help="collocation intervals")
+    sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
+    sp.add_argument("--nodes", type=number(*NODES_RANGE, integer=True), default=300,
+                    help=f"collocation intervals, {NODES_RANGE[0]} to {NODES_RANGE[1]} (default: %(default)s)")
     _backend_arg(sp)
-    sp.set_defaults(func=_uses_backend(optimize_cli.cmd_optimize_docs))
+    sp.set_defaults(func=_uses_backend(_checked_outputs(optimize_cli.cmd_optimize_docs)))
 
     sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
