@@ -539,6 +539,29 @@ def test_demo_one_failing_output_removes_the_others(capsys, tmp_path, monkeypatc
     assert files_in(tmp_path) == before  # the run and the figure removed, and the directories made for them
 
 
+def test_sweep_one_failing_figure_removes_the_others(capsys, tmp_path, monkeypatch):
+    """Two parameter sets, two figures: the second fails, the first is removed, the table is kept."""
+    import bike_pin.studies.maps as maps
+
+    real = maps.plot_gait_map
+    calls = []
+
+    def second_fails(table, path, *a, **kw):
+        calls.append(path)
+        if len(calls) == 2:
+            raise OSError(f"cannot write {path}: disk full (injected)")
+        return real(table, path, *a, **kw)
+
+    monkeypatch.setattr(maps, "plot_gait_map", second_fails)
+    code, _, err = cli(capsys, ["sweep", "free", "--params", "seed", "--params", "meijaard2007",
+                                "--grid", "speed=4:5:1", "--grid", "roll_rate=0:0.1:0.1", "--duration", "0.1",
+                                "--workers", "0", "--out", str(tmp_path / "sw"), "--plot", str(tmp_path / "m.png"),
+                                "--quiet"])
+    assert_one_line_error(code, err, "disk full (injected)")
+    assert len(calls) == 2 and not any(Path(c).exists() for c in calls)
+    assert [p.name for p in tmp_path.iterdir()] == ["sw"]  # the resumable table stays
+
+
 def test_atomic_write_never_leaves_partial_files(tmp_path):
     from bike_pin.simulate import OutputPathError, atomic_write
 
