@@ -410,10 +410,10 @@ def projected_state(model: BicycleModel, data: BicycleData, y: np.ndarray, tol: 
     """
     if model.compiled is not None:
         return model.compiled.state(model, y, tol)
-    from .kinematics import project_configuration
+    from .kinematics import project_configuration_unchecked
 
     q_in = y[: model.nq]
-    q = project_configuration(model, data, q_in, tol=tol)
+    q = project_configuration_unchecked(model, data, q_in, tol=tol)
     v = y[model.nq:model.nq + model.n_speeds]
     terms = reduced_terms_unchecked(model, data, q, v)
     return q, v, terms, float(np.max(np.abs(q - q_in)))

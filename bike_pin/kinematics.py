@@ -27,7 +27,7 @@ from typing import Dict, Optional
 import numpy as np
 import pinocchio as pin
 
-from .contracts import check_data
+from .contracts import array as _array, check_data
 from .model import BicycleData, BicycleModel, ModelError
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -237,15 +237,23 @@ def project_configuration(model: BicycleModel, data: BicycleData, q: np.ndarray,
         If Newton's method does not converge (no admissible configuration
         near ``q``, e.g. a steer or roll angle the frame cannot reach).
     """
-    q = np.array(q, dtype=float)
-    if q.shape != (model.nq,):
-        raise ModelError(f"q must have shape ({model.nq},), got {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise ModelError("q must be finite")
+    q = _array("q", q, (model.nq,), model.q_names)
     check_data(model, data)
+    return project_configuration_unchecked(model, data, q, tol=tol, max_iter=max_iter, polish=polish)
+
+
+def project_configuration_unchecked(model: BicycleModel, data: BicycleData, q: np.ndarray, *,
+                                    tol: float = HOLONOMIC_TOL, max_iter: int = 50,
+                                    polish: bool = False) -> np.ndarray:
+    """:func:`project_configuration` without the entry-point checks: the integrator's hot path.
+
+    ``q`` must be a float array of shape (nq,) (it is not modified) and
+    ``data`` a workspace of ``model``, as checked by the caller.
+    """
     if model.compiled is not None:
         # the same Newton iteration, in generated C (bike_pin.compiled)
         return model.compiled.project(model, q, tol, max_iter, polish)
+    q = q.copy()
     dep = np.array([model.idx[n] for n in DEPENDENT_CONFIG])
     tol = residual_tolerance(model, q, tol)
     r = _residual(model, data, q)

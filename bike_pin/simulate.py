@@ -34,7 +34,8 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from .dynamics import energy, projected_state, reduced_terms_unchecked, rhs_jacobian
-from .kinematics import HOLONOMIC_TOL, max_holonomic_residual, project_configuration
+from .kinematics import (HOLONOMIC_TOL, max_holonomic_residual, project_configuration,
+                         project_configuration_unchecked)
 from .model import BicycleModel, ModelError
 from .nullspace import SingularConstraintError
 
@@ -402,7 +403,7 @@ class _Rhs:
     def project(self, y):
         q = y[: self.n]
         # returns at once (one residual evaluation) when q is already admissible
-        qp = project_configuration(self.model, self.data, q, tol=PROJECTION_TOL)
+        qp = project_configuration_unchecked(self.model, self.data, q, tol=PROJECTION_TOL)
         self.max_correction = max(self.max_correction, float(np.max(np.abs(qp - q))))
         return qp, y[self.n:self.ny]
 

@@ -403,6 +403,25 @@ def test_api_speeds_and_settings_bounded(seed):
             linearize(seed, 0.0, step=step, method="finite-difference")
 
 
+def test_hot_path_makes_no_entry_point_checks(monkeypatch):
+    """The integrator's right-hand side and events skip the public checks (issue 13 item 6, issue 14)."""
+    import bike_pin.dynamics as dyn
+    import bike_pin.kinematics as kin
+    from bike_pin.control.limits import limit_torques
+    from bike_pin.model import build_model
+
+    calls = []
+    for mod in (dyn, kin):
+        for name in ("check_data", "_array"):
+            real = getattr(mod, name)
+            monkeypatch.setattr(mod, name, lambda *a, _real=real, **kw: calls.append(1) or _real(*a, **kw))
+    m = build_model("seed", backend="numpy")
+    r = _free_run(m, t_end=0.5, law=limit_torques(m, lambda t, q, v, terms: np.zeros(2)))
+    assert r.status == "finished" and r.rhs_evaluations > 3 * len(r.t)
+    # the checks left: the initial state, and the residual and energy of each output sample
+    assert len(calls) <= 2 * len(r.t) + 4, f"{len(calls)} entry-point checks in {r.rhs_evaluations} evaluations"
+
+
 def test_load_rejects_inconsistent_files(tmp_path, run_file):
     from bike_pin.simulate import ResultFileError, SimulationResult
 

@@ -61,3 +61,24 @@ def test_limited_propulsion_applies_the_limits_and_keeps_the_energy_balance():
     assert s0["torque_limits"] == {"max_steer_torque": None, "max_lean_torque": None}
     assert s0["saturation"] == {}
     assert np.max(np.abs(free.tau[:, i_r])) > 200.0
+
+
+def test_both_torque_wrappers_share_bounds_and_keep_the_law_visible(models):
+    """SaturatedLaw (a rider's limits) and TorqueLimitedLaw (the absurd-torque stop) inside it."""
+    from bike_pin.control.limits import TorqueLimitedLaw, limit_torques
+
+    m = models["seed"]
+
+    def law(t, q, v, terms):
+        return np.array([30.0, -500.0])
+
+    law.events, law.K = ("marker",), np.eye(2)
+    wrapped = limit_torques(m, saturate(m, law, max_steer_torque=10.0))
+    assert isinstance(wrapped, TorqueLimitedLaw) and wrapped.K is law.K  # attributes through both wrappers
+    assert wrapped.events[0] == "marker" and [e.name for e in wrapped.events[1:]] == ["torque_limit"]
+    assert wrapped(0.0, None, None, None)[m.tau_names.index("delta")] == 10.0
+    with pytest.raises(AttributeError):
+        wrapped.no_such_attribute
+    for bad in (0.0, float("inf"), True, "5"):
+        with pytest.raises(GainError, match="torque limit for 'rho' must be a finite torque > 0 N m"):
+            TorqueLimitedLaw(m, law, {"rho": bad})

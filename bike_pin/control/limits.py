@@ -16,10 +16,10 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from ..dynamics import reduced_terms
+from ..dynamics import reduced_terms_unchecked
 from ..model import BicycleModel
 from ..simulate import TerminalEvent
-from .gains import GainError
+from .wrappers import WrappedLaw, bound_vector, check_torque_bound
 
 #: Largest steer torque a run may ask for [N m]: ~10x an adult's steering strength at the
 #: handlebars (~50 N m); the seed's propulsion runs peak at 22-125 N m.
@@ -43,11 +43,12 @@ def torque_limits(model: BicycleModel) -> Dict[str, float]:
     return out
 
 
-class TorqueLimitedLaw:
+class TorqueLimitedLaw(WrappedLaw):
     """``law`` unchanged, plus a terminal event where ``|tau_i|`` reaches ``limits[i]``.
 
     The event evaluates the law once per integrator step (not per
-    right-hand side), so it costs a fraction of a step.
+    right-hand side), so it costs a fraction of a step; it is called with
+    the simulator's projected (admissible) state, unchecked.
 
     Parameters
     ----------
@@ -55,35 +56,31 @@ class TorqueLimitedLaw:
     law : callable ``(t, q, v, terms) -> tau``
     limits : dict, optional
         Input name -> bound [N m]; default :func:`torque_limits` of ``model``.
+
+    The wrapped law's terminal events and attributes stay visible (:class:`WrappedLaw`).
     """
 
     def __init__(self, model: BicycleModel, law, limits: Optional[Dict[str, float]] = None):
-        lim = dict(torque_limits(model) if limits is None else limits)
-        for k, val in lim.items():
-            if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
-                raise GainError(f"torque limit for {k!r} must be a positive number [N m], got {val!r}")
-        self.law = law
+        super().__init__(law)
+        lim = {k: check_torque_bound(f"torque limit for {k!r}", val)
+               for k, val in (torque_limits(model) if limits is None else limits).items()}
         self.model = model
-        self.limits = np.array([lim.get(n, np.inf) for n in model.tau_names], dtype=float)
+        self.limits = bound_vector(model, lim)
         self._data = model.create_data()
         names = ", ".join(f"|tau_{n}| = {b:g} N m" for n, b in zip(model.tau_names, self.limits) if np.isfinite(b))
-        self.events = list(getattr(law, "events", ())) + [
+        self.events = self.events + (
             TerminalEvent("torque_limit", self._margin,
                           "the controller asked for more torque than a rider can give (" + names +
-                          ") at t = {t:.6g} s")]
+                          ") at t = {t:.6g} s"),)
 
     def _margin(self, t, q, v) -> float:
-        terms = reduced_terms(self.model, self._data, q, v)
+        # q, v: the simulator's projected state (an event's arguments): no entry-point checks here
+        terms = reduced_terms_unchecked(self.model, self._data, q, v)
         tau = np.asarray(self.law(t, q, v, terms), dtype=float)
         return float(1.0 - np.max(np.abs(tau) / self.limits))
 
     def __call__(self, t, q, v, terms):
         return self.law(t, q, v, terms)
-
-    def __getattr__(self, name):  # the wrapped law's attributes (K, outputs, ...) stay visible
-        if name in ("law", "model", "limits", "_data", "events"):
-            raise AttributeError(name)
-        return getattr(self.law, name)
 
 
 def limit_torques(model: BicycleModel, law, limits: Optional[Dict[str, float]] = None) -> TorqueLimitedLaw:

@@ -10,29 +10,19 @@ torques of a run by :func:`saturation_summary`.
 """
 from __future__ import annotations
 
-import math
 from typing import Dict, Optional
 
 import numpy as np
 
 from ..model import BicycleModel
-from .gains import GainError
+from .wrappers import WrappedLaw, bound_vector, check_torque_bound
 
 #: Relative margin under which a stored torque counts as on its limit (the
 #: clipped value is the limit to round-off).
 AT_LIMIT_RTOL = 1e-9
 
 
-def _check_limit(name: str, value) -> Optional[float]:
-    if value is None:
-        return None
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise GainError(f"{name} must be a finite torque > 0 N m, got {value!r}")
-    return value
-
-
-class SaturatedLaw:
+class SaturatedLaw(WrappedLaw):
     """``law`` with its torques clipped to ``[-limit, limit]`` per input.
 
     Parameters
@@ -43,20 +33,17 @@ class SaturatedLaw:
         Limit of ``|tau_delta|`` [N m]; None for no limit.
     max_lean_torque : float or None
         Limit of ``|tau_rho|`` [N m]; None for no limit (ignored without a rider).
+
+    The wrapped law's terminal events and attributes stay visible (:class:`WrappedLaw`).
     """
 
     def __init__(self, model: BicycleModel, law, max_steer_torque=None, max_lean_torque=None):
-        self.law = law
-        self.max_steer_torque = _check_limit("max_steer_torque", max_steer_torque)
-        self.max_lean_torque = _check_limit("max_lean_torque", max_lean_torque)
-        lim = np.full(model.n_tau, np.inf)
-        if self.max_steer_torque is not None:
-            lim[model.tau_names.index("delta")] = self.max_steer_torque
-        if self.max_lean_torque is not None and "rho" in model.tau_names:
-            lim[model.tau_names.index("rho")] = self.max_lean_torque
-        self.limits = lim
-        # the law's own terminal conditions stay in force
-        self.events = tuple(getattr(law, "events", ()))
+        super().__init__(law)
+        self.max_steer_torque = None if max_steer_torque is None else check_torque_bound(
+            "max_steer_torque", max_steer_torque)
+        self.max_lean_torque = None if max_lean_torque is None else check_torque_bound(
+            "max_lean_torque", max_lean_torque)
+        self.limits = bound_vector(model, {"delta": self.max_steer_torque, "rho": self.max_lean_torque})
 
     def __call__(self, t, q, v, terms) -> np.ndarray:
         return np.clip(np.asarray(self.law(t, q, v, terms), dtype=float), -self.limits, self.limits)
