@@ -250,10 +250,17 @@ def exit_status(status: str) -> int:
     return EXIT_EVENT
 
 
+def _scenario_options(args) -> dict:
+    """The scenario options given on the command line (``simulate``, ``sweep``), by keyword."""
+    from . import scenarios
+
+    return {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
+
+
 def cmd_simulate(args) -> int:
     from . import scenarios
 
-    opts = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
+    opts = _scenario_options(args)
     scenarios.resolve_options(args.scenario, opts)  # every option checked before any work
     outputs = Outputs()
     outputs.check(args.out, "--out")
@@ -380,7 +387,7 @@ def cmd_sweep(args) -> int:
         raise SweepError("give --grid NAME=A:B:STEP ... or --samples N --seed S --range NAME=A:B ...")
     if args.scheduler and args.workers is not None:
         raise SweepError("give either --workers or --scheduler, not both")
-    fixed = {k: getattr(args, k) for k in scenarios.option_names() if getattr(args, k, None) is not None}
+    fixed = _scenario_options(args)
     grid = parse_grid(args.scenario, args.grid) if args.grid else None
     ranges = parse_ranges(args.scenario, args.range) if args.range else None
     swept = [*(grid or {}), *(ranges or {})]

@@ -193,9 +193,16 @@ def _check_admissible(model: BicycleModel, data: BicycleData, q: np.ndarray) -> 
     """Holonomic residual from the placements already computed at ``q`` (no new kinematics)."""
     from .kinematics import holonomic_residual
 
+    _raise_unless_admissible(model, q, float(np.max(np.abs(holonomic_residual(model, data, q, update=False)))))
+
+
+def _raise_unless_admissible(model: BicycleModel, q: np.ndarray, err: float) -> None:
+    """:class:`StateError` unless the holonomic residual ``err`` of ``q`` is within the admissible tolerance.
+
+    The tolerance grows with the distance from the origin only by the round-off of the positions.
+    """
     i = model.idx
     far = max(abs(q[i["x_r"]]), abs(q[i["y_r"]]), abs(q[i["x_f"]]), abs(q[i["y_f"]]))
-    err = float(np.max(np.abs(holonomic_residual(model, data, q, update=False))))
     tol = ADMISSIBLE_TOL + 64 * np.finfo(float).eps * far
     if not err <= tol:
         raise StateError(f"q violates the holonomic constraints: residual {err:.3e} > {tol:.1e}; "
@@ -228,13 +235,7 @@ def reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.n
 
 def _check_admissible_compiled(model: BicycleModel, q: np.ndarray) -> None:
     """:func:`_check_admissible` with the compiled residual (the same translation-invariant closure)."""
-    i = model.idx
-    far = max(abs(q[i["x_r"]]), abs(q[i["y_r"]]), abs(q[i["x_f"]]), abs(q[i["y_f"]]))
-    err = model.compiled.residual(q)
-    tol = ADMISSIBLE_TOL + 64 * np.finfo(float).eps * far
-    if not err <= tol:
-        raise StateError(f"q violates the holonomic constraints: residual {err:.3e} > {tol:.1e}; "
-                         "complete it with complete_configuration or project_configuration")
+    _raise_unless_admissible(model, q, model.compiled.residual(q))
 
 
 def numpy_reduced_terms(model: BicycleModel, data: BicycleData, q: np.ndarray, v: np.ndarray) -> ReducedTerms:
