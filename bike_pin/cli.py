@@ -778,7 +778,10 @@ def _main(argv) -> int:
 
     matplotlib.use("Agg")
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # -h (0) or a usage error (2, its one line already on stderr): a status as any other
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     _show_parameter_warnings()
     try:
         _resolve_params_arg(args)

@@ -65,9 +65,7 @@ def test_bad_input_one_line_exit_2(capsys, argv, match):
 
 
 def test_non_finite_number_rejected_by_parser(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["linearize", "--speed", "nan"])
-    assert e.value.code == 2
+    assert main(["linearize", "--speed", "nan"]) == 2  # a status, as every other error (no SystemExit)
     assert "must be finite" in capsys.readouterr().err
 
 

@@ -35,11 +35,8 @@ def files_in(d: Path):
 
 
 def cli(capsys, argv):
-    """``main(argv)`` -> (exit status, stdout, stderr); argparse errors exit through SystemExit."""
-    try:
-        code = main(argv)
-    except SystemExit as e:
-        code = e.code
+    """``main(argv)`` -> (exit status, stdout, stderr); argparse's errors are returned as statuses too."""
+    code = main(argv)
     out, err = capsys.readouterr()
     return code, out, err
 
