@@ -648,6 +648,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("optimize-docs", help="regenerate docs/optimal_gait.md (two torque-limit settings)")
     sp.add_argument("--out", default="docs", help="output directory")
     sp.add_argument("--nodes", type=int, default=300, help="collocation intervals")
+    optimize_cli.sweep_arguments(sp)
     _backend_arg(sp)
     sp.set_defaults(func=_uses_backend(optimize_cli.cmd_optimize_docs))
 

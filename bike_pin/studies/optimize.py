@@ -31,10 +31,17 @@ optimum with a time-varying LQR designed on the exact Jacobians along it
 takes over at ``T`` and stabilizes.  Only the simulated speed is reported as
 the result; the optimizer's is printed beside it.
 
-Against the sinusoid (:func:`best_sinusoid`): the seed's gait, or a small
-search over sinusoid settings through the scenario API, with the same torque
-limits (saturation of the commanded torques) and the same horizon.  The
-search is one function so a gait-map sweep can replace it.
+Against the sinusoid (:func:`best_sinusoid`): a gait-map sweep
+(:func:`bike_pin.sweep`, Dask) of the propulsion scenario over the sinusoid's
+shape (default amplitude x frequency, :data:`SEARCH_GRID`), or the seed's
+gait alone, with the same torque limits (the scenario options
+``max_steer_torque``/``max_lean_torque``: saturation of every law) and the
+same horizon (``switch_time = T``, io-phi-rho for ``SETTLE_TIME`` after).
+The sweep's ``speed_at_switch`` is then the speed at T, read at the same
+sample as the optimizer's ``V(T)`` (the end node) and the replay's
+(the run's first sample at T, a segment boundary).  The best row is the
+fastest that ends stabilized (the sweep's ``stabilized``); it is the warm
+start and ``best_sinusoid_speed``.
 """
 from __future__ import annotations
 
@@ -363,75 +370,64 @@ def speed_of(model: BicycleModel, v) -> float:
 
 
 # ---------------------------------------------------------------------------
-# Sinusoidal gaits (the warm start and the comparison)
+# Sinusoidal gaits (the warm start and the comparison): a gait-map sweep
 # ---------------------------------------------------------------------------
 #: Settings of the propulsion scenario that define a sinusoidal gait.
 GAIT_KEYS = ("amplitude", "frequency", "steer_kp", "steer_kd", "feedforward", "initial_steer", "roll_rate")
-#: Default search grid for :func:`best_sinusoid` (amplitude [rad] x frequency [Hz]).
+#: The gait settings a comparison may vary: the shape of the gait for a given initial state.  The
+#: others (``initial_steer``, ``roll_rate``: the initial state; the switch time, duration, torque
+#: limits, tolerances) define the problem, so they are the optimizer's in every compared run.
+SHAPE_KEYS = ("amplitude", "frequency", "steer_kp", "steer_kd", "feedforward")
+#: Default grid of the sinusoid sweep of :func:`best_sinusoid` (amplitude [rad] x frequency [Hz]).
 SEARCH_GRID = {"amplitude": (0.2, 0.3, 0.4, 0.5), "frequency": (0.75, 1.0, 1.25, 1.5)}
 
 
-class _Saturated:
-    """``clip(law(t, q, v, terms), -limits, limits)``, keeping the law's events."""
+def sinusoid_settings(duration: float, limits=(math.inf, math.inf), settle: float = SETTLE_TIME,
+                      gait: Optional[dict] = None) -> dict:
+    """Propulsion-scenario settings of a sinusoid compared with the optimum over the horizon ``duration``.
 
-    def __init__(self, law, limits):
-        self.law = law
-        self.limits = np.asarray(limits, dtype=float)
-        self.events = getattr(law, "events", ())
-
-    def __call__(self, t, q, v, terms):
-        return np.clip(self.law(t, q, v, terms), -self.limits, self.limits)
-
-
-def _scenario_has_torque_limits() -> bool:
-    from .. import scenarios
-
-    return "max_steer_torque" in scenarios.option_names()
+    The gait runs until ``switch_time = duration`` (T), then io-phi-rho until
+    ``T + settle``; the torque limits are the scenario options
+    ``max_steer_torque`` / ``max_lean_torque`` (saturation of every law, both
+    phases), omitted where infinite; ``gait`` adds its :data:`GAIT_KEYS`.
+    """
+    lim = np.asarray(limits, dtype=float)
+    out = {"switch_time": float(duration), "duration": float(duration) + float(settle)}
+    for name, x in zip(("max_steer_torque", "max_lean_torque"), lim):
+        if np.isfinite(x):
+            out[name] = float(x)
+    out.update({k: gait[k] for k in GAIT_KEYS if gait and gait.get(k) is not None})
+    return out
 
 
 def run_sinusoid(params, gait: dict, duration: float, limits=(math.inf, math.inf), settle: float = SETTLE_TIME):
     """The propulsion scenario with a sinusoidal gait until ``duration``, then io-phi-rho.
 
-    The torques are saturated at ``limits`` in both phases: through the
-    scenario's ``max_steer_torque``/``max_lean_torque`` options where they
-    exist, else by wrapping the scenario's laws here (same schedule).
+    The settings are :func:`sinusoid_settings` (the torques saturated at
+    ``limits`` in both phases by the scenario's own options): the same run as
+    the sweep point of :func:`search_sinusoids` with this gait.
 
     Returns
     -------
     (SimulationResult, dict)
-        The run and a summary: ``speed_at_T`` [m/s], ``work`` [J] (input work
-        until T), ``peak_tau_delta``, ``peak_tau_rho`` [N m] (until T),
-        ``status``, ``final_speed`` and the gait.
+        The run and a summary: ``speed_at_T`` [m/s] (the scenario's speed at
+        the switch, ``switch_time = T``), ``work`` [J] (input work until T),
+        ``peak_tau_delta``, ``peak_tau_rho`` [N m] (until T), ``status``,
+        ``final_speed`` and the gait.
     """
     from .. import scenarios
 
-    opts = {k: gait[k] for k in GAIT_KEYS if k in gait and gait[k] is not None}
-    limits = np.asarray(limits, dtype=float)
-    if _scenario_has_torque_limits():
-        if np.isfinite(limits[0]):
-            opts["max_steer_torque"] = float(limits[0])
-        if np.isfinite(limits[1]):
-            opts["max_lean_torque"] = float(limits[1])
-        res, _ = scenarios.run("propulsion", params, switch_time=duration, duration=duration + settle, **opts)
-    else:
-        from ..control import make_io_law
-        from ..propulsion import _initial_state, _propulsion_segments
-        from ..simulate import Segment, simulate
-
-        model = build_model(params if params is not None else "seed")
-        o = dict(opts, switch_time=duration)
-        q0, v0 = _initial_state(model, o)
-        segs, _ = _propulsion_segments(model, o)
-        segs = [Segment(segs[0].t_end, _Saturated(segs[0].law, limits), "gait"),
-                Segment(duration + settle, _Saturated(make_io_law(model, "io-phi-rho"), limits), "io-phi-rho")]
-        res = simulate(model, q0, v0, segments=segs,
-                       meta={"scenario": "propulsion", "params": model.params.name, "torque_limits":
-                             [None if not np.isfinite(x) else float(x) for x in limits]})
+    res, summary = scenarios.run("propulsion", params, **sinusoid_settings(duration, limits, settle, gait))
     model = res.build_model()
-    return res, _sinusoid_summary(model, res, gait, duration)
+    out = _sinusoid_summary(model, res, gait, duration)
+    # the sweep's figure: the scenario's speed at the switch (the same sample, see _sinusoid_summary)
+    out["speed_at_switch"] = summary.get("speed_at_switch")
+    return res, out
 
 
 def _sinusoid_summary(model, res, gait, duration) -> dict:
+    # V at the first sample at or after T - 1e-9: T is a segment boundary of the run, so this is the
+    # sample at T, the same index the propulsion scenario's ``speed_at_switch`` uses (switch_time = T)
     V = -model.params.rear_wheel.radius * res.speed("psi_r")
     reached = res.t[-1] >= duration - 1e-9
     k = int(np.searchsorted(res.t, duration - 1e-9)) if reached else len(res.t) - 1
@@ -443,58 +439,189 @@ def _sinusoid_summary(model, res, gait, duration) -> dict:
             "peak_tau_rho": float(np.max(np.abs(res.tau[sel, 1])))}
 
 
-def _failed_row(gait, message) -> dict:
-    return {"gait": gait, "status": "failed", "message": message, "reached_T": False, "success": False,
-            "speed_at_T": None, "final_speed": None, "work": None, "peak_tau_delta": None, "peak_tau_rho": None}
+class SinusoidRows(list):
+    """The rows of :func:`search_sinusoids` (a list of dicts); ``sweep`` holds the sweep's summary."""
+
+    sweep: dict = {}
 
 
-def _try_sinusoid(params, gait, duration, limits):
-    """:func:`run_sinusoid`; a run that leaves the model's domain is a failed row, not an exception."""
-    try:
-        return run_sinusoid(params, gait, duration, limits)
-    except ModelError as exc:
-        return None, _failed_row(gait, str(exc))
+def _py(x):
+    return x.item() if isinstance(x, np.generic) else x
+
+
+def _sweep_row(r: dict, show) -> dict:
+    """One sweep-table row as a sinusoid row (see :func:`search_sinusoids`)."""
+    from .sweep import option_default, scenario_options
+
+    opts = scenario_options("propulsion")
+    settings = {k: _py(r[k]) for k in GAIT_KEYS}
+    gait = {k: v for k, v in settings.items() if k in show or v != option_default(opts[k], "propulsion")}
+    sw = float(r["speed_at_switch"])
+
+    def num(name):
+        x = float(r[name])
+        return x if math.isfinite(x) else None
+
+    return {"gait": gait, "settings": settings, "key": str(r["key"]), "status": str(r["status"]),
+            "message": str(r["message"]), "stabilized": bool(r["stabilized"]), "reached_T": math.isfinite(sw),
+            "success": str(r["status"]) == "finished", "speed_at_T": sw if math.isfinite(sw) else None,
+            "final_speed": num("final_speed"), "critical_speed": num("critical_speed"),
+            "work_run": num("work_inputs"), "peak_tau_delta_run": num("peak_tau_delta"),
+            "peak_tau_rho_run": num("peak_tau_rho")}
+
+
+def _stored_rows(params, sweep_dir, fixed: dict, exclude) -> List[dict]:
+    """Rows of ``sweep_dir`` (any gait-map sweep) that are this problem with another gait shape.
+
+    A stored row qualifies when its key is the key of the point with its own
+    :data:`SHAPE_KEYS` and this problem's settings ``fixed`` (same scenario,
+    same parameter-set contents, every other setting equal): then it is the
+    same run as a point of our own sweep would be.
+    """
+    from .sweep import load_table, make_points, resolve_param_sets
+
+    table = load_table(sweep_dir)
+    if not len(table) or "scenario" not in table:
+        return []
+    table = table[table["scenario"] == "propulsion"]
+    if not len(table) or any(k not in table for k in SHAPE_KEYS):
+        return []
+    base = {k: v for k, v in fixed.items() if k not in SHAPE_KEYS}
+    variations = [{k: _py(v) for k, v in zip(SHAPE_KEYS, vals)}
+                  for vals in table[list(SHAPE_KEYS)].itertuples(index=False, name=None)]
+    keys = {p.key for p in make_points("propulsion", resolve_param_sets([params]), variations, base)}
+    recs = table[table["key"].isin(keys - set(exclude))].to_dict("records")
+    return recs
 
 
 def search_sinusoids(params, duration: float, limits, grid: Optional[dict] = None,
-                     progress: Optional[Callable[[str], None]] = None) -> List[dict]:
-    """Run the sinusoids of a small grid (through the scenario API); one summary per point.
+                     progress: Optional[Callable[[str], None]] = None, *, gait: Optional[dict] = None,
+                     sweep_dir=None, workers: Optional[int] = None, reuse: bool = True,
+                     settle: float = SETTLE_TIME) -> List[dict]:
+    """A gait-map sweep (:func:`bike_pin.sweep`) of the sinusoids over ``grid``, for this problem.
 
-    This is the one function to replace by a gait-map sweep
-    (``bike_pin.sweep``) when it is available: same inputs, same rows.
+    Every point is the propulsion scenario with :func:`sinusoid_settings`:
+    gait until ``switch_time = duration``, io-phi-rho until ``duration +
+    settle``, the torque limits as the scenario options.  So the sweep's
+    ``speed_at_switch`` is the speed at T, the same sample as the
+    optimizer's ``V(T)`` and the replay's ``simulated_speed``.
+
+    Parameters
+    ----------
+    params : str or BicycleParams
+    duration : float
+        Horizon T [s].
+    limits : array_like, shape (2,)
+        ``(tau_delta_max, tau_rho_max)`` [N m], ``inf`` for none.
+    grid : dict, optional
+        :data:`SHAPE_KEYS` -> values (default :data:`SEARCH_GRID`); ``{}``
+        with ``gait``: that gait alone.
+    gait : dict, optional
+        Settings of :data:`GAIT_KEYS` held in every point.
+    sweep_dir : path, optional
+        Sweep directory to resume (e.g. ``bike-pin gait-maps``'s): points
+        stored there are not recomputed and, with ``reuse``, every stored row
+        of the same problem (:func:`_stored_rows`) joins the comparison.
+        Default: a temporary directory.
+    workers : int, optional
+        Local Dask cluster size (default one per core; 0: in this process,
+        also the default for a single point).
+
+    Returns
+    -------
+    list of dict
+        One row per point (grid points first, in sweep order): ``gait``
+        (the settings that differ from the scenario's or were swept),
+        ``settings`` (all of :data:`GAIT_KEYS`), ``key`` (the sweep point's),
+        ``status``, ``message``, ``stabilized`` (the sweep's: finished,
+        upright and steady at the end, switched above the io-phi-rho critical
+        speed), ``reached_T``, ``success``, ``speed_at_T`` [m/s],
+        ``final_speed`` [m/s], ``critical_speed`` [m/s] and, over the whole
+        run (gait and io-phi-rho, as the sweep stores them), ``work_run``
+        [J], ``peak_tau_delta_run``, ``peak_tau_rho_run`` [N m].  The list's
+        ``sweep`` attribute: ``points, computed, resumed, stored, failed,
+        lost, wall_s, dir``.
     """
-    import itertools
+    import tempfile
 
-    grid = dict(SEARCH_GRID if grid is None else grid)
-    names = list(grid)
-    rows = []
-    for vals in itertools.product(*(grid[n] for n in names)):
-        gait = dict(zip(names, vals))
-        s = _try_sinusoid(params, gait, duration, limits)[1]
-        rows.append(s)
+    from .sweep import SweepError, sweep
+
+    grid = {k: list(v) for k, v in (SEARCH_GRID if grid is None else grid).items()}
+    bad = [k for k in grid if k not in SHAPE_KEYS]
+    if bad:
+        raise OptimizeError(f"the sinusoid sweep varies the gait shape only ({', '.join(SHAPE_KEYS)}); "
+                            f"got {', '.join(bad)}")
+    fixed = {k: v for k, v in sinusoid_settings(duration, limits, settle, gait).items() if k not in grid}
+    show = set(grid) | set(gait or {})
+    n = int(np.prod([len(v) for v in grid.values()])) if grid else 1
+    if workers is None and n <= 1:
+        workers = 0
+
+    def on_result(row):
         if progress is not None:
-            progress(f"sinusoid {gait}: {s['status']}, V(T) = {s['speed_at_T']}")
+            r = _sweep_row(row, show)
+            progress(f"sinusoid {r['gait']}: {r['status']}{', stabilized' if r['stabilized'] else ''}, "
+                     f"V(T) = {r['speed_at_T']}")
+
+    tmp = tempfile.TemporaryDirectory(prefix="bike_pin-sinusoids-") if sweep_dir is None else None
+    d = tmp.name if tmp is not None else sweep_dir
+    try:
+        try:
+            table = sweep("propulsion", [params], grid=grid, fixed=fixed, out=d, workers=workers,
+                          on_result=on_result)
+        except SweepError as exc:
+            raise OptimizeError(f"the sinusoid sweep: {exc}") from None
+        rows = SinusoidRows(_sweep_row(r, show) for r in table.to_dict("records"))
+        stored = _stored_rows(params, d, fixed, {r["key"] for r in rows}) if (sweep_dir and reuse) else []
+        rows.extend(_sweep_row(r, show) for r in stored)
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    sm = table.attrs["summary"]
+    rows.sweep = {k: sm[k] for k in ("points", "computed", "resumed", "failed", "lost", "wall_s")}
+    rows.sweep.update(stored=len(stored), dir=None if sweep_dir is None else str(sweep_dir),
+                      grid=grid, workers=workers)
+    if progress is not None:
+        progress(f"sinusoid sweep: {sm['points']} points ({sm['computed']} computed, {sm['resumed']} resumed"
+                 + (f", {len(stored)} more rows of this problem from {sweep_dir}" if stored else "")
+                 + f") in {sm['wall_s']:.1f} s, {sum(r['stabilized'] for r in rows)} stabilized")
     return rows
 
 
 def best_sinusoid(params, duration: float, limits, gait: Optional[dict] = None, grid: Optional[dict] = None,
-                  progress=None):
-    """The fastest sinusoid at ``T`` that io-phi-rho then stabilizes.
+                  progress=None, *, sweep_dir=None, workers: Optional[int] = None):
+    """The fastest sinusoid at ``T`` of a gait-map sweep that ends stabilized.
 
-    ``gait`` given: that gait alone; else :func:`search_sinusoids` over
-    ``grid``.  Returns ``(result, summary, rows)``; ``result`` is ``None`` if
-    no gait reaches T and ends upright.
+    ``gait`` given: that gait alone (a one-point sweep); else
+    :func:`search_sinusoids` over ``grid``.  The best row is the stabilized
+    one with the largest ``speed_at_T``; it is run again
+    (:func:`run_sinusoid`, the same run) for its trajectory, the warm start.
+
+    Returns
+    -------
+    (SimulationResult or None, dict or None, list of dict)
+        The best run, its summary (:func:`run_sinusoid`'s, with
+        ``sweep_key``, ``sweep_speed_at_T``, ``stabilized``) and every row;
+        ``None, None, rows`` if no row ends stabilized.
     """
     if gait is not None:
-        rows = [_try_sinusoid(params, gait, duration, limits)[1]]
+        rows = search_sinusoids(params, duration, limits, {}, progress, gait=gait, sweep_dir=sweep_dir,
+                                workers=workers, reuse=False)
     else:
-        rows = search_sinusoids(params, duration, limits, grid, progress)
-    ok = [r for r in rows if r["success"] and r["speed_at_T"] is not None]
-    if not ok:
+        rows = search_sinusoids(params, duration, limits, grid, progress, sweep_dir=sweep_dir, workers=workers)
+    best = fastest(rows, stabilized=True)
+    if best is None:
         return None, None, rows
-    best = max(ok, key=lambda r: r["speed_at_T"])
-    res, s = run_sinusoid(params, best["gait"], duration, limits)
+    res, s = run_sinusoid(params, best["settings"], duration, limits)
+    s.update(gait=best["gait"], sweep_key=best["key"], sweep_speed_at_T=best["speed_at_T"], stabilized=True)
     return res, s, rows
+
+
+def fastest(rows: List[dict], stabilized: bool = True) -> Optional[dict]:
+    """The row with the largest ``speed_at_T`` among those that end stabilized (or, if not ``stabilized``,
+    that finish); None if there is none."""
+    ok = [r for r in rows if r["speed_at_T"] is not None and (r["stabilized"] if stabilized else r["success"])]
+    return max(ok, key=lambda r: r["speed_at_T"]) if ok else None
 
 
 def trajectory_from_run(model: BicycleModel, res, duration: float, nodes: int, limits,
@@ -854,6 +981,12 @@ class TrackingLaw:
         return np.clip(tau, -self.limits, self.limits)
 
 
+def _limit_options(limits) -> dict:
+    """``max_steer_torque``, ``max_lean_torque`` [N m] of :func:`bike_pin.control.saturate` (None: no limit)."""
+    return {name: (float(x) if np.isfinite(x) else None)
+            for name, x in zip(("max_steer_torque", "max_lean_torque"), np.asarray(limits, dtype=float))}
+
+
 def replay(model: BicycleModel, traj: Trajectory, settings: OptimizeSettings, functions=None,
            settle: float = SETTLE_TIME, progress=None):
     """Simulate the optimum: TV-LQR tracking until T, then io-phi-rho for ``settle`` s.
@@ -866,7 +999,7 @@ def replay(model: BicycleModel, traj: Trajectory, settings: OptimizeSettings, fu
         ``tracking_speed_error_max`` [m/s], ``peak_tau_delta``,
         ``peak_tau_rho`` (until T) [N m], ``final_speed``, ``status``.
     """
-    from ..control import make_io_law
+    from ..control import make_io_law, saturate
     from ..simulate import Segment, simulate
 
     fns = dynamics_functions(model) if functions is None else functions
@@ -875,7 +1008,8 @@ def replay(model: BicycleModel, traj: Trajectory, settings: OptimizeSettings, fu
     track = TrackingLaw(model, traj, K, limits)
     T = traj.duration
     segs = [Segment(T, track, "tv-lqr"),
-            Segment(T + settle, _Saturated(make_io_law(model, "io-phi-rho"), limits), "io-phi-rho")]
+            Segment(T + settle, saturate(model, make_io_law(model, "io-phi-rho"), **_limit_options(limits)),
+                    "io-phi-rho")]
     nq = model.nq
     try:
         res = simulate(model, traj.y0[:nq], traj.y0[nq:], segments=segs, progress=progress,
@@ -921,7 +1055,10 @@ class OptimalGait:
         The simulated optimum (tracking, then io-phi-rho).
     replay_summary : dict
     sinusoid : dict or None
-        The best (or given) sinusoid's summary; ``sinusoid_rows`` all that ran.
+        The best stabilized (or the given) sinusoid's summary
+        (:func:`best_sinusoid`); ``sinusoid_rows`` every row of the sweep,
+        ``sinusoid_sweep`` its summary, ``warm_start_source`` the gait the
+        warm start ran.
     """
 
     params: str
@@ -936,6 +1073,9 @@ class OptimalGait:
     sinusoid: Optional[dict]
     sinusoid_rows: List[dict]
     sinusoid_run: object = None
+    sinusoid_sweep: Optional[dict] = None
+    warm_start_source: Optional[dict] = None
+    warm_start_run: object = None
 
     def summary(self) -> dict:
         """JSON-ready summary (the CLI's keys first)."""
@@ -945,7 +1085,7 @@ class OptimalGait:
                "simulated_speed": rs["simulated_speed"], "tracking_error_max": rs["tracking_error_max"],
                "peak_tau_delta": rs["peak_tau_delta"], "peak_tau_rho": rs["peak_tau_rho"]}
         if self.sinusoid_rows:
-            # a comparison ran; None when no sinusoid reached T and ended upright
+            # a comparison ran; None when no sinusoid of the sweep ends stabilized
             best = self.sinusoid["speed_at_T"] if self.sinusoid is not None else None
             out["best_sinusoid_speed"] = best
             out["margin_over_sinusoid"] = None if best is None else self.optimal_speed - best
@@ -953,7 +1093,9 @@ class OptimalGait:
                     "objective": self.stats.objective, "max_constraint_violation": self.stats.max_violation,
                     "end_speed_min": self.v_min, "replay": rs,
                     "optimal_peak_tau": np.max(np.abs(self.trajectory.U), axis=0).tolist(),
-                    "best_sinusoid": self.sinusoid, "sinusoids_tried": self.sinusoid_rows})
+                    "best_sinusoid": self.sinusoid, "sinusoid_sweep": self.sinusoid_sweep,
+                    "fastest_sinusoid_reaching_T": fastest(self.sinusoid_rows, stabilized=False),
+                    "warm_start_source": self.warm_start_source, "sinusoids_tried": self.sinusoid_rows})
         return out
 
     def save(self, out_dir) -> Dict[str, str]:
@@ -995,7 +1137,8 @@ def _jsonable(o):
 
 
 def optimize_propulsion(params="seed", settings: Optional[OptimizeSettings] = None, *, gait: Optional[dict] = None,
-                        search: bool = False, grid: Optional[dict] = None, functions=None,
+                        search: bool = False, grid: Optional[dict] = None, sweep_dir=None,
+                        workers: Optional[int] = None, functions=None,
                         log: Optional[Callable[[str], None]] = None, every: int = 10) -> OptimalGait:
     """The optimal steering gait from the propulsion scenario's initial state.
 
@@ -1005,14 +1148,26 @@ def optimize_propulsion(params="seed", settings: Optional[OptimizeSettings] = No
     settings : OptimizeSettings, optional
     gait : dict, optional
         Sinusoid settings (keys of :data:`GAIT_KEYS`) for the warm start and
-        the comparison; default the seed's gait (scenario defaults).
+        the comparison (a one-point sweep); default the seed's gait (scenario defaults).
     search : bool
-        Warm-start from and compare with the best sinusoid of a small search
-        (:func:`best_sinusoid` over ``grid``) instead of ``gait``.
+        Warm-start from and compare with the best stabilized sinusoid of a
+        gait-map sweep (:func:`best_sinusoid` over ``grid``, default
+        :data:`SEARCH_GRID`) instead of ``gait``.
+    sweep_dir : path, optional
+        Sweep directory to resume and reuse (:func:`search_sinusoids`).
+    workers : int, optional
+        Dask workers of the sweep (default one per core; 0: in this process).
     functions : object, optional
         CasADi dynamics (default :func:`dynamics_functions`).
     log : callable ``(str) -> None``, optional
         Progress lines (one per ``every`` IPOPT iterations).
+
+    Notes
+    -----
+    The warm start is the best stabilized sinusoid's run.  If no sinusoid
+    ends stabilized within the limits, it is the fastest that reaches T
+    (finished, not stabilized: no ``best_sinusoid_speed`` then), else the
+    given (or the seed's) gait run without limits, its torques clipped.
     """
     settings = OptimizeSettings() if settings is None else settings
     model = build_model(params if params is not None else "seed")
@@ -1021,15 +1176,25 @@ def optimize_propulsion(params="seed", settings: Optional[OptimizeSettings] = No
     limits = settings.torque_limits
     T = settings.duration
     gait = {} if (gait is None and not search) else gait
-    sin_res, sin_s, rows = best_sinusoid(model.params, T, limits, gait=None if search else gait, grid=grid,
-                                         progress=emit)
-    if sin_res is None:
-        # no sinusoid survives the limits: warm-start from the seed's gait, clipped
-        emit("no sinusoid reaches T and ends upright within the limits; warm start from the seed's gait, clipped")
-        warm_run, _ = run_sinusoid(model.params, {}, T)
-    else:
+    given = None if search else gait
+    sin_res, sin_s, rows = best_sinusoid(model.params, T, limits, gait=given, grid=grid, progress=emit,
+                                         sweep_dir=sweep_dir, workers=workers)
+    if sin_res is not None:
         warm_run = sin_res
-        emit(f"warm start: sinusoid {sin_s['gait']} V(T) = {sin_s['speed_at_T']:.4f} m/s")
+        warm_src = {"gait": sin_s["gait"], "stabilized": True, "limits": True}
+        emit(f"warm start: sinusoid {sin_s['gait']} V(T) = {sin_s['speed_at_T']:.4f} m/s (best stabilized)")
+    else:
+        reach = fastest(rows, stabilized=False)
+        if reach is not None:
+            warm_run, _ = run_sinusoid(model.params, reach["settings"], T, limits)
+            warm_src = {"gait": reach["gait"], "stabilized": False, "limits": True}
+            emit(f"no sinusoid of the sweep ends stabilized within the limits; warm start from the fastest that "
+                 f"reaches T: {reach['gait']} V(T) = {reach['speed_at_T']:.4f} m/s")
+        else:
+            warm_run, _ = run_sinusoid(model.params, given or {}, T)
+            warm_src = {"gait": dict(given or {}), "stabilized": False, "limits": False}
+            emit("no sinusoid of the sweep finishes within the limits; warm start from the gait without limits, "
+                 "its torques clipped")
     warm = trajectory_from_run(model, warm_run, T, settings.nodes, limits * settings.headroom)
     v_min = settings.end_speed_factor * critical_speed(model)
 
@@ -1043,4 +1208,5 @@ def optimize_propulsion(params="seed", settings: Optional[OptimizeSettings] = No
     emit(f"replay: {rs['status']}, simulated V(T) = {rs['simulated_speed']}, optimizer {opt_speed:.4f} m/s")
     return OptimalGait(params=model.params.name, settings=settings, trajectory=traj, warm_start=warm, stats=stats,
                        optimal_speed=opt_speed, v_min=v_min, replay=rep, replay_summary=rs, sinusoid=sin_s,
-                       sinusoid_rows=rows, sinusoid_run=sin_res)
+                       sinusoid_rows=list(rows), sinusoid_run=sin_res, sinusoid_sweep=dict(rows.sweep),
+                       warm_start_source=warm_src, warm_start_run=warm_run)
