@@ -133,3 +133,96 @@ def test_optimal_gait_doc_is_generated_and_its_figures_exist():
     assert len(figs) == 2
     for fig in figs:
         assert (Path(__file__).resolve().parents[1] / "docs" / fig).exists(), fig
+
+
+# ---------------------------------------------------------------------------
+# the sinusoid comparison is a gait-map sweep (bike_pin.sweep), in this process (workers=0)
+#: Unlimited torques; two gaits of the seed's gait map at 1.25 Hz (0.5 rad ends stabilized, see docs/gait_maps.md).
+SWEEP_T, SWEEP_GRID = 12.0, {"amplitude": [0.3, 0.5], "frequency": [1.25]}
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sinusoids")
+    res, best, rows = op.best_sinusoid("seed", SWEEP_T, (math.inf, math.inf), grid=SWEEP_GRID, sweep_dir=d,
+                                       workers=0)
+    return d, res, best, rows
+
+
+@pytest.mark.slow
+def test_best_sinusoid_is_the_fastest_stabilized_row_of_the_sweep(swept):
+    from bike_pin.studies.sweep import load_table
+
+    d, res, best, rows = swept
+    assert len(rows) == 2 and rows.sweep["computed"] == 2 and rows.sweep["resumed"] == 0
+    table = load_table(d)
+    assert set(table["key"]) == {r["key"] for r in rows}
+    assert np.all(table["switch_time"] == SWEEP_T) and np.all(table["duration"] == SWEEP_T + op.SETTLE_TIME)
+    ok = [r for r in rows if r["stabilized"]]
+    assert ok, [(r["gait"], r["status"]) for r in rows]
+    top = max(ok, key=lambda r: r["speed_at_T"])
+    assert best is not None and best["sweep_key"] == top["key"] and best["stabilized"]
+    # the rerun of the best row is the same run: the sweep's speed at the switch is the speed at T
+    assert best["speed_at_T"] == pytest.approx(top["speed_at_T"], rel=1e-12)
+    assert best["speed_at_switch"] == pytest.approx(top["speed_at_T"], rel=1e-12)
+    model = build_model("seed")
+    k = int(np.searchsorted(res.t, SWEEP_T - 1e-9))
+    assert res.t[k] == pytest.approx(SWEEP_T, abs=1e-12)  # T is a sample of the run (a segment boundary)
+    assert op.speed_of(model, res.v[k]) == pytest.approx(top["speed_at_T"], rel=1e-12)
+    # stabilized means above io-phi-rho's critical speed at T
+    assert top["speed_at_T"] > op.critical_speed(model)
+    # the warm start is that run, sampled on the collocation grid
+    warm = op.trajectory_from_run(model, res, SWEEP_T, 24, (math.inf, math.inf))
+    assert op.speed_of(model, warm.Y[-1, model.nq:]) == pytest.approx(top["speed_at_T"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_sinusoid_sweep_resumes_and_reuses_rows_of_the_same_problem(swept):
+    d, res, best, rows = swept
+    again = op.search_sinusoids("seed", SWEEP_T, (math.inf, math.inf), SWEEP_GRID, sweep_dir=d, workers=0)
+    assert again.sweep["computed"] == 0 and again.sweep["resumed"] == 2
+    assert [r["key"] for r in again] == [r["key"] for r in rows]
+    assert [r["speed_at_T"] for r in again] == [r["speed_at_T"] for r in rows]
+    # a one-point sweep of another amplitude in the same directory: the stored rows of the same problem join
+    one = op.search_sinusoids("seed", SWEEP_T, (math.inf, math.inf), {"amplitude": [0.5], "frequency": [1.25]},
+                              sweep_dir=d, workers=0)
+    assert one.sweep["resumed"] == 1 and one.sweep["stored"] == 1
+    assert {r["key"] for r in one} == {r["key"] for r in rows}
+    assert op.fastest(one)["key"] == best["sweep_key"]
+
+
+@pytest.mark.slow
+def test_sinusoid_sweep_applies_the_torque_limits_through_the_scenario(tmp_path):
+    from bike_pin import scenarios
+
+    lim = (50.0, 150.0)
+    T, settle = 3.0, 1.0
+    rows = op.search_sinusoids("seed", T, lim, {"amplitude": [0.3]}, sweep_dir=tmp_path, workers=0, settle=settle)
+    (r,) = rows
+    _, s = scenarios.run("propulsion", "seed", switch_time=T, duration=T + settle, amplitude=0.3,
+                         max_steer_torque=lim[0], max_lean_torque=lim[1])
+    assert r["speed_at_T"] == pytest.approx(s["speed_at_switch"], rel=1e-12)
+    # the seed's balancing gain asks ~600 N m of lean torque at t = 0: saturated at the limit
+    assert r["peak_tau_rho_run"] == pytest.approx(lim[1], rel=1e-9)
+    assert r["peak_tau_delta_run"] <= lim[0] * (1 + 1e-12)
+    # another problem (other limits, other horizon) in the same directory is not compared
+    other = op.search_sinusoids("seed", T, (math.inf, math.inf), {"amplitude": [0.4]}, sweep_dir=tmp_path,
+                                workers=0, settle=settle)
+    assert other.sweep["stored"] == 0 and len(other) == 1
+    shorter = op.search_sinusoids("seed", 2.0, lim, {"amplitude": [0.4]}, sweep_dir=tmp_path, workers=0,
+                                  settle=settle)
+    assert shorter.sweep["stored"] == 0
+
+
+def test_sinusoid_sweep_varies_the_gait_shape_only():
+    with pytest.raises(op.OptimizeError, match="gait shape"):
+        op.search_sinusoids("seed", 2.0, (math.inf, math.inf), {"roll_rate": [0.1]}, workers=0)
+
+
+def test_cli_optimize_bad_workers_is_one_line(capsys):
+    from bike_pin.cli import main
+
+    rc = main(["optimize", "propulsion", "--workers", "-1", "--json"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "workers" in err[0]
