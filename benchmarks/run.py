@@ -3,6 +3,10 @@
 One process; every timing is a median over many calls after warm-up.
 The README's performance table (between the ``perf:start`` / ``perf:end``
 markers) is generated from ``results.json`` by this script.
+
+``--sweep`` and ``--optimize`` (the optimal-gait study, minutes) measure one
+entry each and keep the rest of ``results.json``; ``make bench`` keeps the
+``optimize`` entry.
 """
 from __future__ import annotations
 
@@ -209,6 +213,10 @@ def main() -> int:
         finally:
             del os.environ["BIKE_PIN_BACKEND"]
     out["sweep"] = bench_sweep()
+    old = HERE / "results.json"
+    if old.exists() and "optimize" in json.loads(old.read_text()):
+        # measured apart (`--optimize`, minutes): kept, not rerun
+        out["optimize"] = json.loads(old.read_text())["optimize"]
     out["rhs_us_block_medians"] = BLOCKS
     if out["agreement"]:
         out["agreement"]["max_rel_error"] = max(v["max_rel_error"] for k, v in out["agreement"].items()
@@ -312,6 +320,46 @@ def main_sweep() -> int:
     return 0
 
 
+#: Optimal-gait benchmark: the acceptance problem of the optimal-gait study (12 s, 300 nodes, person-scale limits).
+OPTIMIZE_DURATION, OPTIMIZE_NODES, OPTIMIZE_LIMITS = 12.0, 300, (50.0, 150.0)
+
+
+def bench_optimize(duration: float = OPTIMIZE_DURATION, nodes: int = OPTIMIZE_NODES, limits=OPTIMIZE_LIMITS,
+                   workers=None) -> dict:
+    """One optimal-gait study (`bike-pin optimize propulsion --duration 12 --max-steer-torque 50 ...`).
+
+    ``wall_s`` is IPOPT's solve (the target: <= 10 min on 2 cores);
+    ``study_wall_s`` the whole study (sinusoid sweep, warm start, solve, replay).
+    """
+    import time
+
+    from bike_pin.studies.optimize import OptimizeSettings, optimize_propulsion
+
+    s = OptimizeSettings(duration=duration, nodes=nodes, max_steer_torque=limits[0], max_lean_torque=limits[1])
+    t0 = time.perf_counter()
+    og = optimize_propulsion("seed", s, search=True, workers=workers)
+    study = time.perf_counter() - t0
+    sm = og.summary()
+    opt, sim = sm["optimal_speed"], sm["simulated_speed"]
+    return {"horizon_s": duration, "nodes": nodes, "max_steer_torque": limits[0], "max_lean_torque": limits[1],
+            "solver_status": sm["solver_status"], "iterations": sm["iterations"], "wall_s": sm["wall_s"],
+            "study_wall_s": study, "optimal_speed": opt, "simulated_speed": sim,
+            "simulated_rel_error": None if sim is None else abs(sim - opt) / abs(opt),
+            "best_sinusoid_speed": sm.get("best_sinusoid_speed"),
+            "sinusoid_sweep_points": (sm.get("sinusoid_sweep") or {}).get("points")}
+
+
+def main_optimize() -> int:
+    """``python benchmarks/run.py --optimize``: add ``optimize`` to results.json (the rest is kept)."""
+    path = HERE / "results.json"
+    res = json.loads(path.read_text()) if path.exists() else {"machine": machine()}
+    res["optimize"] = bench_optimize()
+    path.write_text(json.dumps(res, indent=2) + "\n")
+    write_readme_table(res)
+    print(json.dumps(res["optimize"], indent=1))
+    return 0
+
+
 def compiled_rows(out: dict, rng) -> None:
     """The compiled backend's rows, measured beside the numpy ones in this process."""
     from bike_pin.compiled import build as cbuild
@@ -399,6 +447,18 @@ def readme_table(res: dict) -> str:
             lines.append(f"| {w['workers']} worker(s) | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
                          f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % | "
                          f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
+    op = res.get("optimize")
+    if op:
+        sb = op.get("best_sinusoid_speed")
+        lines += ["", f"| optimal gait ({op['horizon_s']:g} s, {op['nodes']} nodes, |tau_delta| <= "
+                      f"{op['max_steer_torque']:g}, |tau_rho| <= {op['max_lean_torque']:g} N m; "
+                      "`python benchmarks/run.py --optimize`) | IPOPT | iterations | solve wall [s] | study wall [s] "
+                      "| V(T) optimizer [m/s] | V(T) simulated [m/s] | best stabilized sinusoid [m/s] |",
+                  "|---|---|---|---|---|---|---|---|",
+                  f"| seed | {op['solver_status']} | {op['iterations']} | {op['wall_s']:.1f} | {op['study_wall_s']:.1f} "
+                  f"| {op['optimal_speed']:.4f} | "
+                  + ("—" if op["simulated_speed"] is None else f"{op['simulated_speed']:.4f}")
+                  + f" | {'none' if sb is None else format(sb, '.4f')} |"]
     if res.get("build_s"):
         lines += ["", "| build of the compiled backend | [s] |", "|---|---|"]
         lines += [f"| {k} | {v:.3g} |" for k, v in res["build_s"].items()]
@@ -433,6 +493,8 @@ def write_readme_table(res: dict) -> None:
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--sweep":
         raise SystemExit(main_sweep())
+    if len(sys.argv) > 1 and sys.argv[1] == "--optimize":
+        raise SystemExit(main_optimize())
     if len(sys.argv) > 1 and sys.argv[1] == "--table":
         write_readme_table(json.loads((HERE / "results.json").read_text()))
         raise SystemExit(0)
