@@ -450,8 +450,8 @@ def readme_table(res: dict) -> str:
     op = res.get("optimize")
     if op:
         sb = op.get("best_sinusoid_speed")
-        lines += ["", f"| optimal gait ({op['horizon_s']:g} s, {op['nodes']} nodes, |tau_delta| <= "
-                      f"{op['max_steer_torque']:g}, |tau_rho| <= {op['max_lean_torque']:g} N m; "
+        lines += ["", f"| optimal gait ({op['horizon_s']:g} s, {op['nodes']} nodes, torque limits "
+                      f"{op['max_steer_torque']:g} / {op['max_lean_torque']:g} N m; "
                       "`python benchmarks/run.py --optimize`) | IPOPT | iterations | solve wall [s] | study wall [s] "
                       "| V(T) optimizer [m/s] | V(T) simulated [m/s] | best stabilized sinusoid [m/s] |",
                   "|---|---|---|---|---|---|---|---|",
