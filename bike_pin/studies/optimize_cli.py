@@ -256,8 +256,10 @@ def _report(rows) -> str:
             line += "; no sinusoid of the sweep ends stabilized with these limits"
             if fr is not None:
                 sp = fr["speed_at_T"]
-                line += (f" (the fastest that reaches T, {fr['gait']}, {sp:.4f} m/s, below io-phi-rho's critical "
-                         f"speed {og.v_min / og.settings.end_speed_factor:.4f} m/s or not ending upright and steady: "
+                vc = og.v_min / og.settings.end_speed_factor
+                why = (f"below io-phi-rho's critical speed {vc:.4f} m/s" if sp <= vc
+                       else "not upright and at constant speed at the end")
+                line += (f" (the fastest that reaches T, {fr['gait']}, {sp:.4f} m/s, {fr['status']} but {why}; "
                          f"the optimum is x{og.optimal_speed / sp:.2f} of it; it is the warm start)")
             line += "."
         L += [line, "", f"![optimal gait, {name}]({fig.name})", ""]
@@ -271,8 +273,10 @@ def _sweep_text(rows) -> str:
     grid = rows[0][2].sinusoid_sweep["grid"] if rows and rows[0][2].sinusoid_sweep else SEARCH_GRID
     axes = " x ".join(f"{k} {', '.join(f'{v:g}' for v in vals)}" for k, vals in grid.items())
     n = int(np.prod([len(v) for v in grid.values()]))
+    stored = sum((og.sinusoid_sweep or {}).get("stored", 0) for _, _, og, _ in rows)
     T = rows[0][2].settings.duration if rows else 12.0
-    return (f"The sinusoid is the best row of a gait-map sweep (`bike_pin.sweep`, {n} points: {axes}) of the "
+    more = f", and {stored} stored rows of the same problems from the sweep directory" if stored else ""
+    return (f"The sinusoid is the best row of a gait-map sweep (`bike_pin.sweep`, {n} points: {axes}{more}) of the "
             f"propulsion scenario with the same torque limits (its options `max_steer_torque`, `max_lean_torque`: "
             f"the commands of every law saturated) and the same horizon (`switch_time` = T = {T:g} s, then "
             f"io-phi-rho until {T + SETTLE_TIME:g} s), so the sweep's speed at the switch is the speed at T. The "
