@@ -226,3 +226,26 @@ def test_cli_optimize_bad_workers_is_one_line(capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "workers" in err[0]
+
+
+@pytest.mark.slow
+def test_rows_of_a_plain_gait_map_sweep_join_the_comparison(swept):
+    # `bike-pin gait-maps` / `bike-pin sweep propulsion` rows use the scenario's defaults: switch at 12 s,
+    # 20 s in all -- the optimizer's 12 s horizon with SETTLE_TIME after it, so they are the same problem
+    from bike_pin.studies.sweep import sweep
+
+    d, res, best, rows = swept
+    assert SWEEP_T + op.SETTLE_TIME == 20.0
+    t = sweep("propulsion", ["seed"], grid={"amplitude": [0.45]}, out=d, workers=0)
+    (key,) = list(t["key"])
+    one = op.search_sinusoids("seed", SWEEP_T, (math.inf, math.inf), {"amplitude": [0.5], "frequency": [1.25]},
+                              sweep_dir=d, workers=0)
+    got = {r["key"]: r for r in one}
+    assert key in got
+    r = got[key]
+    assert r["gait"]["amplitude"] == 0.45 and r["settings"]["frequency"] == 1.0
+    assert r["speed_at_T"] == (None if not np.isfinite(t["speed_at_switch"][0]) else t["speed_at_switch"][0])
+    # rows of the same sweep directory with another initial state are another problem
+    other = sweep("propulsion", ["seed"], grid={"amplitude": [0.45]}, fixed={"roll_rate": 0.1}, out=d, workers=0)
+    assert other["key"][0] not in {r["key"] for r in op.search_sinusoids(
+        "seed", SWEEP_T, (math.inf, math.inf), {"amplitude": [0.5], "frequency": [1.25]}, sweep_dir=d, workers=0)}
