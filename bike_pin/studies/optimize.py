@@ -1186,8 +1186,10 @@ def optimize_propulsion(params="seed", settings: Optional[OptimizeSettings] = No
     else:
         reach = fastest(rows, stabilized=False)
         if reach is not None:
-            warm_run, _ = run_sinusoid(model.params, reach["settings"], T, limits)
-            warm_src = {"gait": reach["gait"], "stabilized": False, "limits": True}
+            warm_run, ws = run_sinusoid(model.params, reach["settings"], T, limits)
+            ws.update(gait=reach["gait"], sweep_key=reach["key"], sweep_speed_at_T=reach["speed_at_T"],
+                      stabilized=False)
+            warm_src = {"gait": reach["gait"], "stabilized": False, "limits": True, "summary": ws}
             emit(f"no sinusoid of the sweep ends stabilized within the limits; warm start from the fastest that "
                  f"reaches T: {reach['gait']} V(T) = {reach['speed_at_T']:.4f} m/s")
         else:

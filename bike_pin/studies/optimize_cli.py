@@ -233,10 +233,15 @@ def _report(rows) -> str:
             if fr is None:
                 L.append(f"| {limtxt} | sinusoid | — | {none}, none reaches T | | | | | | |")
             else:
+                ws = (og.warm_start_source or {}).get("summary")
+                if ws is not None and ws.get("sweep_key") == fr["key"]:
+                    # the warm start is this gait's run: its work and peak torques until T
+                    cells = f"{ws['work']:.1f} | {ws['peak_tau_delta']:.1f} | {ws['peak_tau_rho']:.1f}"
+                else:
+                    cells = (f"{fr['work_run']:.1f} (whole run) | {fr['peak_tau_delta_run']:.1f} (whole run) | "
+                             f"{fr['peak_tau_rho_run']:.1f} (whole run)")
                 L.append(f"| {limtxt} | {none}; fastest that reaches T: {fr['gait']}, not stabilized | — | "
-                         f"{_speed(fr['speed_at_T'])} | {_speed(fr['final_speed'])} ({fr['status']}) | "
-                         f"{_speed(fr['work_run'])} (whole run) | {fr['peak_tau_delta_run']:.1f} | "
-                         f"{fr['peak_tau_rho_run']:.1f} | | |")
+                         f"{_speed(fr['speed_at_T'])} | {_speed(fr['final_speed'])} ({fr['status']}) | {cells} | | |")
         else:
             L.append(f"| {limtxt} | sinusoid {s['gait']} | — | {_speed(s['speed_at_T'])} | {s['final_speed']:.4f} "
                      f"({s['status']}) | {s['work']:.1f} | {s['peak_tau_delta']:.1f} | {s['peak_tau_rho']:.1f} | | |")
