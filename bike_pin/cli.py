@@ -518,12 +518,15 @@ def _optimize_ranges(sp) -> None:
     scen = {o.name: o for o in OPTIONS}
     types = {"--nodes": (number(*NODES_RANGE, integer=True), f"{NODES_RANGE[0]} to {NODES_RANGE[1]}"),
              "--max-iter": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}"),
-             "--every": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}")}
+             "--every": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}"),
+             "--workers": (number(0, WORKERS_MAX, integer=True), f"0 to {WORKERS_MAX}")}
     for name in ("amplitude", "frequency"):
         o = scen[name]
         types["--" + name] = (number(o.low, o.high, low_open=o.low_open, high_open=o.high_open), o.range_text())
     actions = {flag: a for a in sp._actions for flag in a.option_strings}
     for flag, (conv, text) in types.items():
+        if flag not in actions:  # optimize-docs has only some of them
+            continue
         actions[flag].type = conv
         actions[flag].help = f"{actions[flag].help}; valid: {text}"
 
@@ -705,6 +708,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--nodes", type=number(*NODES_RANGE, integer=True), default=300,
                     help=f"collocation intervals, {NODES_RANGE[0]} to {NODES_RANGE[1]} (default: %(default)s)")
+    optimize_cli.sweep_arguments(sp)
+    _optimize_ranges(sp)
     _backend_arg(sp)
     sp.set_defaults(func=_uses_backend(_checked_outputs(optimize_cli.cmd_optimize_docs)))
 
