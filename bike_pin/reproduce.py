@@ -192,9 +192,10 @@ def section_meijaard(facts: dict) -> str:
                 if pv == 0 and abs(cv) < 1e-12:
                     continue
                 d = abs(cv - pv)
-                digits = -math.log10(d / abs(pv)) if d > 0 else float("inf")
+                # agreeing digits; an exact match (to the float) has no finite count
+                digits = f"{-math.log10(d / abs(pv)):.1f}" if d > 0 else "exact"
                 worst = max(worst, d / abs(pv))
-                rows.append(f"| {key}[{a},{b}] | {pv} | {cv:.10f} | {d:.1e} | {digits:.1f} |")
+                rows.append(f"| {key}[{a},{b}] | {pv} | {cv:.10f} | {d:.1e} | {digits} |")
     closed = ""
     try:
         import bicycleparameters.bicycle as bpb
