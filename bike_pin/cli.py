@@ -402,7 +402,8 @@ def cmd_sweep(args) -> int:
     try:
         table = sweep(args.scenario, args.params, grid=grid, samples=args.samples, seed=args.seed,
                       ranges=ranges, fixed=fixed, out=args.out, workers=args.workers, scheduler=args.scheduler,
-                      progress=show, backend=getattr(args, "backend", None))
+                      progress=show, backend=getattr(args, "backend", None), bp_data=args.bp_data,
+                      lean_rider=args.lean_rider)
     except KeyboardInterrupt:
         n = len(load_table(args.out))
         print(f"bike-pin: interrupted; {n} finished points are stored in {args.out}: "
@@ -458,7 +459,7 @@ def cmd_gait_maps(args) -> int:
 
     return generate(args.out, resolution=args.resolution, workers=args.workers, scheduler=args.scheduler,
                     cache=args.cache, real_params=args.real_params, quiet=args.quiet,
-                    backend=getattr(args, "backend", None))
+                    backend=getattr(args, "backend", None), bp_data=args.bp_data, lean_rider=args.lean_rider)
 
 
 def cmd_reproduce(args) -> int:
@@ -521,6 +522,13 @@ def build_parser() -> argparse.ArgumentParser:
                              "for --params bicycleparameters:NAME+RIDER")
         sp.add_argument("--lean-rider", action="store_true",
                         help="with a bicycleparameters rider: split it at the hips, upper body on a lean hinge")
+
+    def bp_args(sp, option):
+        sp.add_argument("--bp-data", metavar="DIR", default=None,
+                        help=f"bicycleparameters data directory for {option} bicycleparameters:NAME+RIDER")
+        sp.add_argument("--lean-rider", action="store_true",
+                        help=f"with a bicycleparameters rider in {option}: split it at the hips, upper body on "
+                             "a lean hinge")
 
     sp = sub.add_parser("linearize", help="Eq. 10 matrices about upright motion at one speed")
     params_arg(sp)
@@ -600,7 +608,9 @@ def build_parser() -> argparse.ArgumentParser:
                                       "on a Dask cluster; resumable Parquet table")
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change")
     sp.add_argument("--params", action="append",
-                    help="parameter set (preset or TOML file); repeat for several (default: the scenario's)")
+                    help="parameter set (preset, TOML file or bicycleparameters:NAME[+RIDER]); repeat for several "
+                         "(default: the scenario's)")
+    bp_args(sp, "--params")
     sp.add_argument("--grid", action="append", default=[], metavar="NAME=A:B:STEP",
                     help="sweep an option over an inclusive grid (or NAME=V1,V2,...); repeat for a product")
     sp.add_argument("--samples", type=int, help="number of Latin-hypercube samples (with --seed and --range)")
@@ -617,7 +627,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
     scenarios.add_arguments(sp, _finite_float)
     _backend_arg(sp)
-    sp.set_defaults(func=_uses_backend(cmd_sweep))
+    sp.set_defaults(func=_uses_backend(cmd_sweep), resolves_own_params=True)
 
     sp = sub.add_parser("gait-maps", help="regenerate docs/gait_maps.md and its figures (sweeps on Dask)")
     sp.add_argument("--out", default="docs", help="output directory (default: %(default)s)")
@@ -627,10 +637,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--scheduler", help="address of an existing Dask scheduler")
     sp.add_argument("--cache", help="sweep directory kept between runs (default: out/gait_maps_data)")
     sp.add_argument("--real-params", default=None,
-                    help="parameter set of the real bicycle with a leaning rider (preset or TOML file)")
+                    help="parameter set of the real bicycle with a leaning rider (preset, TOML file or "
+                         "bicycleparameters:NAME+RIDER with --bp-data DIR --lean-rider)")
+    bp_args(sp, "--real-params")
     sp.add_argument("--quiet", action="store_true")
     _backend_arg(sp)
-    sp.set_defaults(func=_uses_backend(cmd_gait_maps))
+    sp.set_defaults(func=_uses_backend(cmd_gait_maps), resolves_own_params=True)
 
     sp = sub.add_parser("compare-bicycles",
                         help="every bicycle shipped with bicycleparameters: bike_pin's linear model beside its own")
@@ -689,6 +701,8 @@ def _show_parameter_warnings() -> None:
 
 def _resolve_params_arg(args) -> None:
     """``bicycleparameters:`` specs (with ``--bp-data``, ``--lean-rider``) become parameters once, here."""
+    if getattr(args, "resolves_own_params", False):  # sweep, gait-maps: resolved with their own specs
+        return
     spec = getattr(args, "params", None)
     bp_data, lean = getattr(args, "bp_data", None), getattr(args, "lean_rider", False)
     if spec is None and (bp_data or lean):

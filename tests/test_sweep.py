@@ -268,3 +268,76 @@ def test_existing_cluster_from_dask_scheduler_and_dask_worker(tmp_path):
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
+
+
+BP_DATA = ROOT / "tests" / "data" / "bicycleparameters"
+
+
+def test_bicycleparameters_sets_are_keyed_by_their_full_contents_and_pickle():
+    import pickle
+
+    from bike_pin.params import params_from_dict, resolve_params
+
+    spec = "bicycleparameters:Browser+Jason"
+    lean, = resolve_param_sets([spec], bp_data=BP_DATA, lean_rider=True)
+    rigid, = resolve_param_sets([spec], bp_data=BP_DATA)
+    assert lean.key != rigid.key and lean.spec == spec + " --lean-rider" and rigid.spec == spec
+    # the set a worker rebuilds from the pickled point is the one the client resolved (to the key's rounding)
+    from bike_pin.simulate import _jsonable
+
+    expected = resolve_params(spec, bp_data=BP_DATA, lean_rider=True)
+    pt, = make_points("propulsion", [lean], [{}])
+    got = pickle.loads(pickle.dumps(pt))
+    rebuilt = params_from_dict(got.pset.data, name=got.pset.name)
+    assert rebuilt.name == expected.name and rebuilt.rider is not None
+
+    def flat(o):
+        if isinstance(o, dict):
+            return [x for k in sorted(o) for x in flat(o[k])]
+        if isinstance(o, (list, tuple)):
+            return [x for v in o for x in flat(v)]
+        return [o]
+
+    a, b = flat(_jsonable(rebuilt.to_dict())), flat(_jsonable(expected.to_dict()))
+    assert [type(x) for x in a] == [type(x) for x in b]
+    np.testing.assert_allclose([x for x in a if isinstance(x, float)], [x for x in b if isinstance(x, float)],
+                               rtol=0, atol=1e-12)
+    # bicycleparameters' round-off differs between imports in one process: still one set, one key
+    again = resolve_param_sets([spec, spec], bp_data=BP_DATA, lean_rider=True)
+    assert [p.key for p in again] == [lean.key]
+    with pytest.raises(SweepError, match="bicycleparameters:NAME"):
+        resolve_param_sets(["seed"], bp_data=BP_DATA)
+
+
+def test_sweep_of_a_real_bicycle_on_a_cluster_equals_its_single_run(cluster, tmp_path):
+    from bike_pin.params import params_from_dict, resolve_params
+
+    fixed = {"duration": 0.5, "switch_time": 0.3}
+    table = bp.sweep("propulsion", ["bicycleparameters:Browser+Jason"], grid={"amplitude": [0.3, 0.4]}, fixed=fixed,
+                     out=tmp_path, client=cluster, bp_data=BP_DATA, lean_rider=True)
+    assert table.attrs["summary"]["lost"] == 0 and set(table["params_name"]) == {"Browser+Jason (leaning)"}
+    row = table[table["amplitude"] == 0.4].iloc[0]
+    # the single run of the set the sweep keyed (the import rounded to IMPORT_DECIMALS), and of the import itself
+    pset, = resolve_param_sets(["bicycleparameters:Browser+Jason"], bp_data=BP_DATA, lean_rider=True)
+    params = params_from_dict(pset.data, name=pset.name)
+    res, single = run("propulsion", params, amplitude=0.4, **fixed)
+    assert row["status"] == res.status
+    assert row["final_speed"] == pytest.approx(-params.rear_wheel.radius * res.speed("psi_r")[-1], rel=1e-12)
+    assert row["max_abs_phi_r"] == pytest.approx(single["max_abs"]["phi_r"], rel=1e-12)
+    raw = resolve_params("bicycleparameters:Browser+Jason", bp_data=BP_DATA, lean_rider=True)
+    _, single_raw = run("propulsion", raw, amplitude=0.4, **fixed)
+    assert row["max_abs_phi_r"] == pytest.approx(single_raw["max_abs"]["phi_r"], rel=1e-6)
+
+
+def test_cli_sweep_and_gait_maps_take_bicycleparameters_specs(tmp_path):
+    r = _cli("sweep", "propulsion", "--params", "bicycleparameters:Browser+Jason", "--bp-data", str(BP_DATA),
+             "--lean-rider", "--grid", "amplitude=0.4", "--duration", "0.3", "--switch-time", "0.2", "--workers", "0",
+             "--out", str(tmp_path / "s"), "--json")
+    assert r.returncode == 0, r.stderr
+    row, = json.loads(r.stdout)["table"]
+    assert row["params"] == "bicycleparameters:Browser+Jason --lean-rider"
+    assert row["params_name"] == "Browser+Jason (leaning)"
+    r = _cli("sweep", "propulsion", "--bp-data", str(BP_DATA), "--grid", "amplitude=0.4", "--out", str(tmp_path))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "bicycleparameters:NAME" in r.stderr
+    r = _cli("gait-maps", "--lean-rider", "--out", str(tmp_path), "--cache", str(tmp_path / "c"))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--real-params" in r.stderr

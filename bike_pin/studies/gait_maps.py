@@ -358,7 +358,8 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
 
 
 def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, scheduler: Optional[str] = None,
-             cache=None, real_params=None, quiet: bool = False, backend: Optional[str] = None) -> int:
+             cache=None, real_params=None, quiet: bool = False, backend: Optional[str] = None, bp_data=None,
+             lean_rider: bool = False) -> int:
     """Run the sweeps, draw the maps into ``out`` and write ``out/gait_maps.md``; exit status 0.
 
     Parameters
@@ -374,6 +375,10 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     real_params : str or BicycleParams, optional
         A real bicycle with a leaning rider (spec or parameter set): its maps
         and best gait are added to the page.
+    bp_data, lean_rider : optional
+        For ``real_params = "bicycleparameters:NAME+RIDER"``: the
+        bicycleparameters data directory and the leaning-rider split
+        (:func:`bike_pin.params.resolve_params`).
     backend : {"compiled", "numpy"}, optional
         Dynamics backend of the workers' models (default: theirs).
     """
@@ -384,9 +389,30 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache = Path(cache) if cache else Path(DEFAULT_CACHE)
-    # a parameter set (e.g. converted from bicycleparameters with a leaning rider) or its spec
-    real_label = getattr(real_params, "name", real_params)
+    # a parameter set (e.g. converted from bicycleparameters with a leaning rider) or its spec, resolved once
+    real_cmd, real_kw, real_label = None, {}, None
+    if real_params is not None:
+        from ..params import BicycleParams, resolve_params
+
+        if isinstance(real_params, BicycleParams):
+            if bp_data is not None or lean_rider:
+                raise SweepError("--bp-data / --lean-rider apply to --real-params bicycleparameters:NAME+RIDER only")
+            real_cmd = real_params.name
+        else:
+            real_cmd = str(real_params) + (f" --bp-data {bp_data}" if bp_data is not None else "") \
+                + (" --lean-rider" if lean_rider else "")
+            spec = str(real_params)
+            resolved = resolve_params(spec, bp_data=bp_data, lean_rider=lean_rider)  # checked before any work
+            real_params, real_label = resolved, resolved.name
+            if spec.startswith("bicycleparameters:"):  # the sweep resolves (and keys) the spec itself
+                real_params, real_kw = spec, {"bp_data": bp_data, "lean_rider": lean_rider}
+    elif bp_data is not None or lean_rider:
+        raise SweepError("--bp-data / --lean-rider need --real-params bicycleparameters:NAME+RIDER")
+    real_label = getattr(real_params, "name", real_label)
     maps = _maps(resolution, real_params, real_label)
+    for m in maps:
+        if m["id"].startswith("real_"):
+            m["kw"] = real_kw
     show = not quiet and sys.stderr.isatty()
     wall0 = time.perf_counter()
     client, cluster = _start_client(workers, scheduler)
@@ -394,7 +420,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     try:
         for m in maps:
             t = sweep("propulsion", [m["params"]], grid=m["grid"], fixed=m["fixed"], out=cache, client=client,
-                      progress=show, backend=backend)
+                      progress=show, backend=backend, **m.get("kw", {}))
             if t.attrs["summary"]["lost"]:
                 raise SweepError(f"{t.attrs['summary']['lost']} points of {m['id']} were lost; rerun to compute them")
             tables[m["id"]] = t
@@ -409,7 +435,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
         client.close()
         if cluster is not None:
             cluster.close()
-    _write_page(out, maps, tables, real_label, resolution, time.perf_counter() - wall0)
+    _write_page(out, maps, tables, real_cmd, resolution, time.perf_counter() - wall0)
     if not quiet:
         print(f"wrote {out / 'gait_maps.md'}", file=sys.stderr)
     return 0

@@ -222,18 +222,45 @@ class ParamSet:
     key: str    # hash of data
 
 
-def resolve_param_sets(params: Iterable) -> List[ParamSet]:
-    """Resolve each parameter spec (preset, file, ...) once, in the client."""
+def resolve_param_sets(params: Iterable, bp_data=None, lean_rider: bool = False) -> List[ParamSet]:
+    """Resolve each parameter spec (preset, file, ``bicycleparameters:NAME[+RIDER]``, ...) once, in the client.
+
+    Parameters
+    ----------
+    params : iterable of str or BicycleParams
+        Parameter specs (see :func:`bike_pin.params.resolve_params`) or parameter sets.
+    bp_data : path, optional
+        bicycleparameters data directory, for the ``bicycleparameters:`` specs.
+    lean_rider : bool
+        Split the rider of the ``bicycleparameters:NAME+RIDER`` specs onto a lean hinge.
+
+    Returns
+    -------
+    list of ParamSet
+        One per distinct parameter set; its key hashes the full contents, so a
+        set reached by two specs is one set, and a changed set is a new one.
+    """
     from ..params import BicycleParams, resolve_params
     from ..simulate import _jsonable
 
+    params = list(params)
+    is_bp = [isinstance(p, (str, Path)) and str(p).startswith("bicycleparameters:") for p in params]
+    if (bp_data is not None or lean_rider) and not any(is_bp):
+        raise SweepError("--bp-data / --lean-rider apply to --params bicycleparameters:NAME[+RIDER] only")
     out = []
     seen = set()
-    for p in params:
-        bp = p if isinstance(p, BicycleParams) else resolve_params(p)
+    for p, bpspec in zip(params, is_bp):
+        if isinstance(p, BicycleParams):
+            bp, spec = p, p.name
+        elif bpspec:
+            bp = resolve_params(str(p), bp_data=bp_data, lean_rider=lean_rider)
+            spec = str(p) + (" --lean-rider" if lean_rider else "")
+        else:
+            bp, spec = resolve_params(p), str(p)
         data = _jsonable(bp.to_dict())
+        if bpspec:
+            data = _canonical(data)
         key = _hash(data)
-        spec = bp.name if isinstance(p, BicycleParams) else str(p)
         if key in seen:
             continue
         seen.add(key)
@@ -241,6 +268,28 @@ def resolve_param_sets(params: Iterable) -> List[ParamSet]:
     if not out:
         raise SweepError("a sweep needs at least one parameter set")
     return out
+
+
+#: Decimal places of the parameters of an imported (bicycleparameters) set, in SI units.
+IMPORT_DECIMALS = 12
+
+
+def _canonical(obj):
+    """``obj`` with every float rounded to :data:`IMPORT_DECIMALS` decimal places (and -0.0 made 0.0).
+
+    bicycleparameters' yeadon sums carry round-off that differs between two
+    imports in one process (the first differs from the later ones in the last
+    digits, and in off-diagonal zeros of order 1e-17), which would give the same
+    bicycle two keys: an imported set is rounded far below any measurement
+    (1e-12 kg, m, kg m^2) before it is hashed and sent to the workers.
+    """
+    if isinstance(obj, float):
+        return round(obj, IMPORT_DECIMALS) + 0.0
+    if isinstance(obj, dict):
+        return {k: _canonical(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_canonical(v) for v in obj]
+    return obj
 
 
 def _hash(obj) -> str:
@@ -566,7 +615,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
           ranges: Optional[Mapping[str, Tuple[float, float]]] = None, fixed: Optional[Mapping] = None,
           out=None, workers: Optional[int] = None, scheduler: Optional[str] = None, client=None,
           progress: bool = False, on_result: Optional[Callable[[dict], None]] = None,
-          backend: Optional[str] = None):
+          backend: Optional[str] = None, bp_data=None, lean_rider: bool = False):
     """Run ``scenario`` over parameter sets and settings; the table of every point.
 
     Parameters
@@ -574,8 +623,9 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
     scenario : str
         A key of :data:`bike_pin.scenarios.SCENARIOS`.
     params : sequence of str or BicycleParams, optional
-        Parameter sets (presets, TOML files, ...); the sweep is their product
-        with the settings.  Default: the scenario's own (``seed``; ``meijaard2007`` for ``free``).
+        Parameter sets (presets, TOML files, ``bicycleparameters:NAME[+RIDER]``,
+        parameter objects); the sweep is their product with the settings.
+        Default: the scenario's own (``seed``; ``meijaard2007`` for ``free``).
     grid : mapping name -> values, optional
         The full grid of these settings (values parsed, e.g. by :func:`parse_grid`).
     samples, seed, ranges : optional
@@ -601,6 +651,9 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
         default).  It is recorded per row but is not part of a point's key:
         both backends compute the same runs (to round-off), so a rerun with
         the other backend resumes.
+    bp_data, lean_rider : optional
+        For the ``bicycleparameters:`` specs of ``params``: their data
+        directory and the leaning-rider split (:func:`resolve_param_sets`).
 
     Returns
     -------
@@ -639,7 +692,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
         params = [_default_params(scenario)]
     elif isinstance(params, str):
         params = [params]
-    psets = resolve_param_sets(params)
+    psets = resolve_param_sets(params, bp_data=bp_data, lean_rider=lean_rider)
     points = make_points(scenario, psets, variations, fixed, backend)
     store = SweepStore(out)
     done = store.load()
