@@ -36,7 +36,8 @@ reproduce: $(STAMP)
 	$(VENV)/bin/bike-pin compare-bicycles --out docs
 
 gait-maps: $(STAMP)
-	$(VENV)/bin/bike-pin gait-maps --out docs --resolution 20
+	$(VENV)/bin/bike-pin gait-maps --out docs --resolution 20 \
+		--real-params bicycleparameters:Browser+Jason --bp-data tests/data/bicycleparameters --lean-rider
 
 # docs/optimal_gait.md: the optimal gait at two torque-limit settings (~10 min on 2 cores)
 optimal-gait: backend

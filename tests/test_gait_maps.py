@@ -28,7 +28,12 @@ def test_maps_cover_the_seed_gait_and_the_issue_resolution():
     assert len(af["amplitude"]) * len(af["frequency"]) >= 400
     assert {-0.1, 0.1} <= set(maps["seed_roll_rate_amplitude"]["grid"]["roll_rate"])
     assert maps["seed_amplitude_frequency_limited"]["fixed"]["max_lean_torque"] > 0
-    assert "real_amplitude_frequency" in {m["id"] for m in _maps(3, "seed")}
+    real = {m["id"]: m for m in _maps(3, "seed") if m["id"].startswith("real_")}
+    assert set(real) == {"real_amplitude_frequency", "real_amplitude_frequency_limited", "real_roll_rate_amplitude",
+                         "real_amplitude_frequency_rest", "real_amplitude_frequency_rest_limited"}
+    # the real bicycle's roll-rate map holds a start from rest; its rest maps start there
+    assert 0.0 in real["real_roll_rate_amplitude"]["grid"]["roll_rate"]
+    assert real["real_amplitude_frequency_rest_limited"]["fixed"]["roll_rate"] == 0.0
     np.testing.assert_allclose(_axis(0.2, 0.6, 5), [0.2, 0.3, 0.4, 0.5, 0.6])
 
 

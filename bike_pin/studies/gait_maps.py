@@ -47,6 +47,8 @@ LEAN_LIMIT = (100.0, 700.0)
 AMPLITUDE = (0.2, 0.6)
 FREQUENCY = (0.5, 2.0)
 ROLL_RATE = (-0.3, 0.3)
+#: Initial roll rates of the real bicycle's roll-rate map [rad/s] (its lean loop tolerates only small ones).
+REAL_ROLL_RATE = (-0.05, 0.05)
 #: Sweep directory kept between runs (under out/, which git ignores).
 DEFAULT_CACHE = "out/gait_maps_data"
 #: The seed's gait (Sec. 4.4) and the scenario's initial roll rate.
@@ -94,12 +96,24 @@ def _maps(resolution: int, real_params, real_label: Optional[str] = None) -> Lis
     ]
     real_label = real_label or (str(real_params) if real_params is not None else None)
     if real_params is not None:
+        rest = {"roll_rate": 0.0}
+        rroll = _axis(*REAL_ROLL_RATE, n)
+        rroll.extend(v for v in (0.0,) if v not in rroll)
+        rroll.sort()
         maps += [
             dict(id="real_amplitude_frequency", params=real_params, grid={"amplitude": amp, "frequency": freq},
                  fixed={}, title=f"{real_label}: amplitude x frequency"),
             dict(id="real_amplitude_frequency_limited", params=real_params,
                  grid={"amplitude": amp, "frequency": freq}, fixed=dict(HUMAN_LIMITS),
                  title=f"{real_label}, human torque limits: amplitude x frequency"),
+            dict(id="real_roll_rate_amplitude", params=real_params, grid={"roll_rate": rroll, "amplitude": amp},
+                 fixed={"frequency": FREQUENCY[1]},
+                 title=f"{real_label}: initial roll rate x amplitude ({FREQUENCY[1]:g} Hz)"),
+            dict(id="real_amplitude_frequency_rest", params=real_params, grid={"amplitude": amp, "frequency": freq},
+                 fixed=dict(rest), title=f"{real_label}: amplitude x frequency, initial roll rate 0"),
+            dict(id="real_amplitude_frequency_rest_limited", params=real_params,
+                 grid={"amplitude": amp, "frequency": freq}, fixed={**rest, **HUMAN_LIMITS},
+                 title=f"{real_label}, human torque limits: amplitude x frequency, initial roll rate 0"),
         ]
     return maps
 
@@ -159,7 +173,128 @@ def _summary_line(t) -> str:
     return out
 
 
-def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_params, resolution, wall) -> str:
+def _upper_body(params) -> dict:
+    """The rider's upper body of ``params``: mass [kg], arm |com - hinge| [m], lean inertia about the hinge [kg m^2]."""
+    r = params.rider
+    d = np.subtract(r.com, r.hinge)
+    return {"mass": r.mass, "arm": float(np.linalg.norm(d)),
+            "inertia": float(np.asarray(r.inertia)[0][0] + r.mass * (d[1] ** 2 + d[2] ** 2)),
+            "gravity_torque": float(r.mass * params.gravity * np.linalg.norm(d))}
+
+
+def _statuses(t) -> str:
+    return ", ".join(f"{k} {v}" for k, v in t["status"].value_counts().items())
+
+
+def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, real) -> List[str]:
+    """The page's section on the real bicycle: its maps, and what they show (every number from the tables)."""
+    from ..control.limits import LEAN_TORQUE_FACTOR
+    from ..params import resolve_params
+
+    t_r, t_rl = tables["real_amplitude_frequency"], tables["real_amplitude_frequency_limited"]
+    t_rr = tables["real_roll_rate_amplitude"]
+    t_z, t_zl = tables["real_amplitude_frequency_rest"], tables["real_amplitude_frequency_rest_limited"]
+    seed_vc = tables["seed_amplitude_frequency"]["critical_speed"].dropna()
+    vc = t_r["critical_speed"].dropna()
+    vc = float(vc.iloc[0]) if len(vc) else None
+    name = real.name if real is not None else real_cmd
+    lines = [f"`{real_cmd}` ({name})"
+             + (": a bicycle and rider measured for bicycleparameters, the rider split at the hips onto the lean "
+                "hinge by the rule of `bike_pin.params.bicycleparameters` (the lower body rides with the rear frame, "
+                "the upper body leans)." if real_cmd.startswith("bicycleparameters:") else ".")
+             + (" `--bp-data` is the project's test data: regenerate the page from a checkout."
+                if "tests/data" in real_cmd else "")]
+    if real is not None and real.rider is not None:
+        u, s = _upper_body(real), _upper_body(resolve_params("seed"))
+        lines[-1] += (f" Its upper body: {u['mass']:.1f} kg, mass centre {u['arm']:.3f} m from the hinge, lean "
+                      f"inertia about the hinge {u['inertia']:.2f} kg m^2; the seed's point-like rider: "
+                      f"{s['mass']:.1f} kg, {s['arm']:.3f} m, {s['inertia']:.2f} kg m^2 (its I_xx alone is "
+                      f"{np.asarray(resolve_params('seed').rider.inertia)[0][0]:.0f} kg m^2, an idealization): the real "
+                      f"upper body has {u['inertia'] / s['inertia']:.2f} of the seed rider's lean inertia. The "
+                      f"run stops with status `torque_limit` where |tau_rho| reaches {LEAN_TORQUE_FACTOR:g} x "
+                      f"m g |c - h| = {LEAN_TORQUE_FACTOR * u['gravity_torque']:.0f} N m (`bike_pin/control/limits.py`).")
+    if vc is not None:
+        lines[-1] += (f" Its io-phi-rho critical speed is v_c = {vc:.4f} m/s"
+                      + (f" (the seed's: {float(seed_vc.iloc[0]):.4f} m/s)" if len(seed_vc) else "") + ".")
+    lines.append("")
+    for m in maps:
+        if m["id"].startswith("real_"):
+            t = tables[m["id"]]
+            lines += [f"### {m['title'][0].upper()}{m['title'][1:]}", "", f"![{m['title']}]({m['id']}.png)", "",
+                      _summary_line(t), ""]
+    # what they show
+    lines += ["### What the real bicycle's maps show", ""]
+    tl = t_r[t_r["status"] == "torque_limit"]
+    txt = (f"**The initial roll rate decides first.** With the scenario's initial roll rate "
+           f"({DEFAULT_GAIT['roll_rate']:g} rad/s) {len(tl)} of {len(t_r)} gaits end with `torque_limit`")
+    if len(tl):
+        txt += (f", at t = {tl['t_event'].min():.2f}-{tl['t_event'].max():.2f} s (median {tl['t_event'].median():.2f} "
+                f"s), the upper body leaned to |rho| = {tl['max_abs_rho'].median():.2f} rad (median) by then")
+    txt += (f"; whatever the gait, the run stops before the first steer swing has done anything. At rest the "
+            "bicycle cannot steer itself upright (no speed, no steering balance): the pole-placement law balances "
+            "the roll kick with the reaction of the lean torque alone, and the angular momentum the upper body must "
+            "take from the frame is its lean inertia times its lean rate, so a body with a fraction of the seed "
+            "rider's lean inertia must lean that much faster and farther; past a radian the gravity torque of the "
+            "leaning body itself runs away and the law asks for ever more torque.")
+    rr = t_rr.sort_values("roll_rate")
+    fin = rr[rr["status"] == "finished"]
+    if len(fin):
+        txt += (f" The roll-rate map ({FREQUENCY[1]:g} Hz) brackets it: runs finish only for initial roll rates "
+                f"{fin['roll_rate'].min():+.3f} to {fin['roll_rate'].max():+.3f} rad/s ({len(fin)} of {len(rr)} runs; "
+                f"the others: " + _statuses(rr[rr["status"] != "finished"]) + ").")
+    else:
+        txt += f" On the roll-rate map ({FREQUENCY[1]:g} Hz) no run finishes ({_statuses(rr)})."
+    lines += [txt, ""]
+    # from rest
+    fz = t_z[t_z["status"] == "finished"]
+    txt = (f"**From rest (initial roll rate 0), the gait runs but does not reach v_c.** {len(fz)} of {len(t_z)} "
+           f"gaits finish (" + _statuses(t_z) + ")")
+    if len(fz):
+        b = fz.loc[fz["speed_at_switch"].idxmax()]
+        txt += (f"; the fastest, {_gait(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch"
+                + (f", {100 * b['speed_at_switch'] / vc:.0f} % of v_c" if vc else "")
+                + f", with peak |tau_rho| {b['peak_tau_rho']:.0f} N m ({b['rms_tau_rho_gait']:.0f} N m rms during the "
+                  f"gait) and peak |tau_delta| {b['peak_tau_delta']:.0f} N m; the finished gaits are at "
+                  f"{fz['frequency'].min():.3g}-{fz['frequency'].max():.3g} Hz")
+        above = fz[fz["speed_at_switch"] > vc] if vc else fz.iloc[:0]
+        txt += (f". {len(above)} of them switch above v_c" if vc else "") + "."
+    else:
+        txt += "."
+    fzl = t_zl[t_zl["status"] == "finished"]
+    txt += (f" Within the human-scale torque limits {len(fzl)} of {len(t_zl)} finish (" + _statuses(t_zl) + ")")
+    if len(fzl):
+        b = fzl.loc[fzl["speed_at_switch"].idxmax()]
+        txt += f"; the fastest reaches {b['speed_at_switch']:.3f} m/s at the switch"
+    txt += "."
+    lines += [txt, ""]
+    # the finding
+    best = [(label, _best(t), t) for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl),
+                                                  ("from rest", t_z), ("from rest, within the limits", t_zl),
+                                                  ("on the roll-rate map", t_rr))]
+    found = [(label, b, t) for label, b, t in best if b is not None]
+    n_all = sum(len(t) for _, _, t in best)
+    if found:
+        label, b, t = max(found, key=lambda x: x[1]["speed_at_switch"])
+        lines += [f"**Finding.** The best gait found for {real.name if real is not None else real_cmd} ({label}): "
+                  f"{_gait(b)}: {b['speed_at_switch']:.3f} m/s at the switch, {b['final_speed']:.3f} m/s at the end, "
+                  f"peak |tau_rho| {b['peak_tau_rho']:.0f} N m, peak |tau_delta| {b['peak_tau_delta']:.0f} N m "
+                  f"({sum(int(t['stabilized'].sum()) for _, _, t in best)} of {n_all} runs stabilized).", ""]
+    else:
+        lines += [f"**Finding: no gait in the swept range propels this bicycle to a speed where it can be "
+                  f"stabilized** (0 of {n_all} runs; delta_a {AMPLITUDE[0]:g}-{AMPLITUDE[1]:g} rad, "
+                  f"{FREQUENCY[0]:g}-{FREQUENCY[1]:g} Hz, initial roll rates {DEFAULT_GAIT['roll_rate']:g}, 0 and "
+                  f"{REAL_ROLL_RATE[0]:g} to {REAL_ROLL_RATE[1]:g} rad/s, with and without the human-scale limits). "
+                  "The seed's sinusoidal gait and its lean loop (the seed's poles, placed on this bicycle's own "
+                  "linearization) work for the seed's idealized rider; with a measured upper body the runs either "
+                  "run away in the first fraction of a second (any initial roll rate outside the narrow band above) "
+                  "or, started without the kick, gain too little speed before the switch. Propelling this bicycle "
+                  "needs more than a different point of the seed's gait family: a gait designed for it (e.g. "
+                  "`bike-pin optimize --params ...`) or a lean loop tuned to a real body.", ""]
+    return lines
+
+
+def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_params, resolution, wall,
+                real_obj=None) -> str:
     from .sweep import option_default, scenario_options
 
     defaults = {n: option_default(o, "propulsion") for n, o in scenario_options("propulsion").items()}
@@ -196,7 +331,7 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
                   "`bike-pin gait-maps --out docs --resolution 20` (400 points per map).*", ""]
     # -- maps
     for m in maps:
-        if m["title"] is None:
+        if m["title"] is None or m["id"].startswith("real_"):
             continue
         t = tables[m["id"]]
         lines += [f"## {m['title'][0].upper()}{m['title'][1:]}", "", f"![{m['title']}]({m['id']}.png)", "",
@@ -326,26 +461,11 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
     # real bicycle
     lines += ["## A real bicycle with a leaning rider", ""]
     if real_params:
-        t_r, t_rl = tables["real_amplitude_frequency"], tables["real_amplitude_frequency_limited"]
-        vc = t_r["critical_speed"].dropna()
-        lines.append(f"Its io-phi-rho critical speed: "
-                     + (f"v_c = {vc.iloc[0]:.4f} m/s." if len(vc) else "none found (see the statuses)."))
-        lines.append("")
-        for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl)):
-            b = _best(t)
-            if b is None:
-                lines.append(f"- `{real_params}`, {label}: no gait in the swept range (delta_a {AMPLITUDE[0]}-"
-                             f"{AMPLITUDE[1]} rad, {FREQUENCY[0]}-{FREQUENCY[1]} Hz) ends upright and "
-                             f"stabilized ({len(t)} runs).")
-            else:
-                lines.append(f"- `{real_params}`, {label}: best gait {_gait(b)}: {b['speed_at_switch']:.3f} m/s "
-                             f"at the switch, peak |tau_rho| {b['peak_tau_rho']:.0f} N m, peak |tau_delta| "
-                             f"{b['peak_tau_delta']:.0f} N m ({int(t['stabilized'].sum())} of {len(t)} gaits "
-                             f"stabilized).")
-        lines.append("")
+        lines += _real_section(maps, tables, real_params, real_obj)
     else:
         lines += ["Not generated: run `bike-pin gait-maps --out docs --real-params SET` with the parameter set of "
-                  "a real bicycle with a leaning rider (e.g. one converted from bicycleparameters).", ""]
+                  "a real bicycle with a leaning rider (e.g. `bicycleparameters:NAME+RIDER --bp-data DIR "
+                  "--lean-rider`).", ""]
     lines += ["## Reproduce", "", "```", f"bike-pin gait-maps --out docs --resolution {resolution}"
               + (f" --real-params {real_params}" if real_params else ""), "```", "",
               f"The sweeps are kept in `--cache` (default `{DEFAULT_CACHE}`, not under version control): a rerun "
@@ -390,20 +510,20 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     out.mkdir(parents=True, exist_ok=True)
     cache = Path(cache) if cache else Path(DEFAULT_CACHE)
     # a parameter set (e.g. converted from bicycleparameters with a leaning rider) or its spec, resolved once
-    real_cmd, real_kw, real_label = None, {}, None
+    real_cmd, real_kw, real_label, real_obj = None, {}, None, None
     if real_params is not None:
         from ..params import BicycleParams, resolve_params
 
         if isinstance(real_params, BicycleParams):
             if bp_data is not None or lean_rider:
                 raise SweepError("--bp-data / --lean-rider apply to --real-params bicycleparameters:NAME+RIDER only")
-            real_cmd = real_params.name
+            real_cmd, real_obj = real_params.name, real_params
         else:
             real_cmd = str(real_params) + (f" --bp-data {bp_data}" if bp_data is not None else "") \
                 + (" --lean-rider" if lean_rider else "")
             spec = str(real_params)
             resolved = resolve_params(spec, bp_data=bp_data, lean_rider=lean_rider)  # checked before any work
-            real_params, real_label = resolved, resolved.name
+            real_params, real_label, real_obj = resolved, resolved.name, resolved
             if spec.startswith("bicycleparameters:"):  # the sweep resolves (and keys) the spec itself
                 real_params, real_kw = spec, {"bp_data": bp_data, "lean_rider": lean_rider}
     elif bp_data is not None or lean_rider:
@@ -435,7 +555,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
         client.close()
         if cluster is not None:
             cluster.close()
-    _write_page(out, maps, tables, real_cmd, resolution, time.perf_counter() - wall0)
+    _write_page(out, maps, tables, real_cmd, resolution, time.perf_counter() - wall0, real_obj)
     if not quiet:
         print(f"wrote {out / 'gait_maps.md'}", file=sys.stderr)
     return 0
