@@ -207,7 +207,7 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
     if real is not None and real.rider is not None:
         u, s = _upper_body(real), _upper_body(resolve_params("seed"))
         lines[-1] += (f" Its upper body: {u['mass']:.1f} kg, mass centre {u['arm']:.3f} m from the hinge, lean "
-                      f"inertia about the hinge {u['inertia']:.2f} kg m^2; the seed's point-like rider: "
+                      f"inertia about the hinge {u['inertia']:.2f} kg m^2; the seed's idealized rider: "
                       f"{s['mass']:.1f} kg, {s['arm']:.3f} m, {s['inertia']:.2f} kg m^2 (its I_xx alone is "
                       f"{np.asarray(resolve_params('seed').rider.inertia)[0][0]:.0f} kg m^2, an idealization): the real "
                       f"upper body has {u['inertia'] / s['inertia']:.2f} of the seed rider's lean inertia. The "
@@ -225,17 +225,22 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
     # what they show
     lines += ["### What the real bicycle's maps show", ""]
     tl = t_r[t_r["status"] == "torque_limit"]
-    txt = (f"**The initial roll rate decides first.** With the scenario's initial roll rate "
-           f"({DEFAULT_GAIT['roll_rate']:g} rad/s) {len(tl)} of {len(t_r)} gaits end with `torque_limit`")
+    txt = (f"**With the scenario's initial roll rate** ({DEFAULT_GAIT['roll_rate']:g} rad/s) {len(tl)} of {len(t_r)} "
+           f"gaits end with `torque_limit`")
     if len(tl):
         txt += (f", at t = {tl['t_event'].min():.2f}-{tl['t_event'].max():.2f} s (median {tl['t_event'].median():.2f} "
                 f"s), the upper body leaned to |rho| = {tl['max_abs_rho'].median():.2f} rad (median) by then")
-    txt += (f"; whatever the gait, the run stops before the first steer swing has done anything. At rest the "
-            "bicycle cannot steer itself upright (no speed, no steering balance): the pole-placement law balances "
-            "the roll kick with the reaction of the lean torque alone, and the angular momentum the upper body must "
-            "take from the frame is its lean inertia times its lean rate, so a body with a fraction of the seed "
-            "rider's lean inertia must lean that much faster and farther; past a radian the gravity torque of the "
-            "leaning body itself runs away and the law asks for ever more torque.")
+        if len(tl) == len(t_r) and tl["t_event"].max() < 0.5 / FREQUENCY[1]:
+            txt += (f": every run stops within the first half swing ({0.5 / FREQUENCY[1]:g} s) of the fastest gait, "
+                    "whatever the gait")
+    txt += "."
+    if len(tl) > len(t_r) / 2:
+        txt += (" At rest the bicycle cannot steer itself upright (no speed, no steering balance): the "
+                "pole-placement law (the scenario's poles, placed on this bicycle's own linearization at v = 0) "
+                "balances the roll kick with the reaction of the lean torque alone, and the angular momentum the "
+                "upper body must take from the frame is its lean inertia times its lean rate, so a body with a "
+                "fraction of the seed rider's lean inertia must lean that much faster and farther; the law then asks "
+                "for more lean torque than the bound.")
     rr = t_rr.sort_values("roll_rate")
     fin = rr[rr["status"] == "finished"]
     if len(fin):
@@ -247,8 +252,7 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
     lines += [txt, ""]
     # from rest
     fz = t_z[t_z["status"] == "finished"]
-    txt = (f"**From rest (initial roll rate 0), the gait runs but does not reach v_c.** {len(fz)} of {len(t_z)} "
-           f"gaits finish (" + _statuses(t_z) + ")")
+    txt = (f"**From rest (initial roll rate 0)** {len(fz)} of {len(t_z)} gaits finish (" + _statuses(t_z) + ")")
     if len(fz):
         b = fz.loc[fz["speed_at_switch"].idxmax()]
         txt += (f"; the fastest, {_gait(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch"
@@ -284,12 +288,13 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
                   f"stabilized** (0 of {n_all} runs; delta_a {AMPLITUDE[0]:g}-{AMPLITUDE[1]:g} rad, "
                   f"{FREQUENCY[0]:g}-{FREQUENCY[1]:g} Hz, initial roll rates {DEFAULT_GAIT['roll_rate']:g}, 0 and "
                   f"{REAL_ROLL_RATE[0]:g} to {REAL_ROLL_RATE[1]:g} rad/s, with and without the human-scale limits). "
-                  "The seed's sinusoidal gait and its lean loop (the seed's poles, placed on this bicycle's own "
-                  "linearization) work for the seed's idealized rider; with a measured upper body the runs either "
-                  "run away in the first fraction of a second (any initial roll rate outside the narrow band above) "
-                  "or, started without the kick, gain too little speed before the switch. Propelling this bicycle "
-                  "needs more than a different point of the seed's gait family: a gait designed for it (e.g. "
-                  "`bike-pin optimize --params ...`) or a lean loop tuned to a real body.", ""]
+                  f"The seed's sinusoidal gait and the scenario's lean loop do not carry over to a measured upper "
+                  f"body: with the scenario's initial roll rate the lean loop runs away "
+                  f"({int((t_r['status'] == 'torque_limit').sum())} of {len(t_r)} runs `torque_limit`)"
+                  + (f", and from rest the fastest finished gait reaches {fz['speed_at_switch'].max():.3f} m/s at the "
+                     f"switch, below v_c" if len(fz) and vc and fz["speed_at_switch"].max() <= vc else "")
+                  + ". Propelling this bicycle needs more than another point of the seed's gait family: a gait "
+                    "designed for it (e.g. `bike-pin optimize --params ...`) or a lean loop tuned to a real body.", ""]
     return lines
 
 
