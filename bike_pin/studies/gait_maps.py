@@ -241,6 +241,14 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
                 "upper body must take from the frame is its lean inertia times its lean rate, so a body with a "
                 "fraction of the seed rider's lean inertia must lean that much faster and farther; the law then asks "
                 "for more lean torque than the bound.")
+    fl = t_rl[t_rl["status"] == "fell"]
+    if len(fl):
+        txt += (f" Within the human-scale limits the law cannot have that torque: {len(fl)} of {len(t_rl)} gaits fall, "
+                f"at t = {fl['t_event'].median():.2f} s (median), the lean torque on its limit "
+                f"{100 * fl['lean_saturation_fraction'].median():.0f} % of the run (median) and the upper body "
+                f"swung to |rho| = {fl['max_abs_rho'].median():.1f} rad (median; the model has no stop on the lean "
+                "hinge)" + (f"; the others: {_statuses(t_rl[t_rl['status'] != 'fell'])}" if len(fl) < len(t_rl)
+                            else "") + ".")
     rr = t_rr.sort_values("roll_rate")
     fin = rr[rr["status"] == "finished"]
     if len(fin):
