@@ -268,6 +268,9 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
                 + f", with peak |tau_rho| {b['peak_tau_rho']:.0f} N m ({b['rms_tau_rho_gait']:.0f} N m rms during the "
                   f"gait) and peak |tau_delta| {b['peak_tau_delta']:.0f} N m; the finished gaits are at "
                   f"{fz['frequency'].min():.3g}-{fz['frequency'].max():.3g} Hz")
+        if b["frequency"] >= FREQUENCY[1] - 0.1 * (FREQUENCY[1] - FREQUENCY[0]):
+            txt += (f" (the fastest gaits sit at the top of the swept frequencies, up to {FREQUENCY[1]:g} Hz: the "
+                    "maps do not say whether faster ones lie beyond)")
         above = fz[fz["speed_at_switch"] > vc] if vc else fz.iloc[:0]
         txt += (f". {len(above)} of them switch above v_c" if vc else "") + "."
     else:
@@ -276,7 +279,7 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
     txt += (f" Within the human-scale torque limits {len(fzl)} of {len(t_zl)} finish (" + _statuses(t_zl) + ")")
     if len(fzl):
         b = fzl.loc[fzl["speed_at_switch"].idxmax()]
-        txt += f"; the fastest reaches {b['speed_at_switch']:.3f} m/s at the switch"
+        txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
     txt += "."
     lines += [txt, ""]
     # the finding
