@@ -30,10 +30,14 @@ def test_maps_cover_the_seed_gait_and_the_issue_resolution():
     assert maps["seed_amplitude_frequency_limited"]["fixed"]["max_lean_torque"] > 0
     real = {m["id"]: m for m in _maps(3, "seed") if m["id"].startswith("real_")}
     assert set(real) == {"real_amplitude_frequency", "real_amplitude_frequency_limited", "real_roll_rate_amplitude",
-                         "real_amplitude_frequency_rest", "real_amplitude_frequency_rest_limited"}
+                         "real_amplitude_frequency_rest", "real_amplitude_frequency_rest_limited",
+                         "real_amplitude_high_frequency_rest", "real_amplitude_high_frequency_rest_limited"}
     # the real bicycle's roll-rate map holds a start from rest; its rest maps start there
     assert 0.0 in real["real_roll_rate_amplitude"]["grid"]["roll_rate"]
     assert real["real_amplitude_frequency_rest_limited"]["fixed"]["roll_rate"] == 0.0
+    # the high-frequency maps go on where the ordinary frequency axis ends
+    high = real["real_amplitude_high_frequency_rest"]["grid"]["frequency"]
+    assert high[0] == max(real["real_amplitude_frequency_rest"]["grid"]["frequency"]) and high[-1] > high[0]
     np.testing.assert_allclose(_axis(0.2, 0.6, 5), [0.2, 0.3, 0.4, 0.5, 0.6])
 
 

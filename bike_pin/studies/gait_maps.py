@@ -49,6 +49,8 @@ FREQUENCY = (0.5, 2.0)
 ROLL_RATE = (-0.3, 0.3)
 #: Initial roll rates of the real bicycle's roll-rate map [rad/s] (its lean loop tolerates only small ones).
 REAL_ROLL_RATE = (-0.05, 0.05)
+#: Gait frequencies of the real bicycle's high-frequency maps [Hz] (its fastest gaits from rest are at the top of FREQUENCY).
+REAL_HIGH_FREQUENCY = (2.0, 5.0)
 #: Sweep directory kept between runs (under out/, which git ignores).
 DEFAULT_CACHE = "out/gait_maps_data"
 #: The seed's gait (Sec. 4.4) and the scenario's initial roll rate.
@@ -114,6 +116,14 @@ def _maps(resolution: int, real_params, real_label: Optional[str] = None) -> Lis
             dict(id="real_amplitude_frequency_rest_limited", params=real_params,
                  grid={"amplitude": amp, "frequency": freq}, fixed={**rest, **HUMAN_LIMITS},
                  title=f"{real_label}, human torque limits: amplitude x frequency, initial roll rate 0"),
+            dict(id="real_amplitude_high_frequency_rest", params=real_params,
+                 grid={"amplitude": amp, "frequency": _axis(*REAL_HIGH_FREQUENCY, n)}, fixed=dict(rest),
+                 title=f"{real_label}: amplitude x frequency {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz, "
+                       "initial roll rate 0"),
+            dict(id="real_amplitude_high_frequency_rest_limited", params=real_params,
+                 grid={"amplitude": amp, "frequency": _axis(*REAL_HIGH_FREQUENCY, n)}, fixed={**rest, **HUMAN_LIMITS},
+                 title=f"{real_label}, human torque limits: amplitude x frequency {REAL_HIGH_FREQUENCY[0]:g}-"
+                       f"{REAL_HIGH_FREQUENCY[1]:g} Hz, initial roll rate 0"),
         ]
     return maps
 
@@ -270,7 +280,7 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
                   f"{fz['frequency'].min():.3g}-{fz['frequency'].max():.3g} Hz")
         if b["frequency"] >= FREQUENCY[1] - 0.1 * (FREQUENCY[1] - FREQUENCY[0]):
             txt += (f" (the fastest gaits sit at the top of the swept frequencies, up to {FREQUENCY[1]:g} Hz: the "
-                    "maps do not say whether faster ones lie beyond)")
+                    "high-frequency maps go on from there)")
         above = fz[fz["speed_at_switch"] > vc] if vc else fz.iloc[:0]
         txt += (f". {len(above)} of them switch above v_c" if vc else "") + "."
     else:
@@ -282,22 +292,61 @@ def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, re
         txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
     txt += "."
     lines += [txt, ""]
+    # higher gait frequencies, from rest
+    t_h, t_hl = tables["real_amplitude_high_frequency_rest"], tables["real_amplitude_high_frequency_rest_limited"]
+    for label, t in ((f"**From rest at {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz**", t_h),
+                     ("**The same within the human-scale limits:**", t_hl)):
+        f_ = t[t["status"] == "finished"]
+        st = t[t["stabilized"]]
+        txt = f"{label} {len(f_)} of {len(t)} gaits finish and {len(st)} end stabilized (" + _statuses(t) + ")"
+        if len(st):
+            b = st.loc[st["speed_at_switch"].idxmax()]
+            lo = st.loc[st["frequency"].idxmin()]
+            txt += (f"; the lowest gait frequency with a stabilized gait is {lo['frequency']:.3g} Hz (delta_a = "
+                    f"{lo['amplitude']:.3g} rad, {lo['speed_at_switch']:.3f} m/s at the switch); the fastest "
+                    f"stabilized gait, {_gait(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch and "
+                    f"{b['final_speed']:.3f} m/s at the end, with peak |tau_rho| {b['peak_tau_rho']:.0f} N m "
+                    f"({b['rms_tau_rho_gait']:.0f} N m rms during the gait) and peak |tau_delta| "
+                    f"{b['peak_tau_delta']:.0f} N m ({b['rms_tau_delta_gait']:.0f} N m rms)")
+        elif len(f_):
+            b = f_.loc[f_["speed_at_switch"].idxmax()]
+            txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+        lines += [txt + ".", ""]
     # the finding
     best = [(label, _best(t), t) for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl),
                                                   ("from rest", t_z), ("from rest, within the limits", t_zl),
-                                                  ("on the roll-rate map", t_rr))]
+                                                  ("on the roll-rate map", t_rr),
+                                                  (f"from rest, {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz",
+                                                   t_h),
+                                                  (f"from rest, {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} "
+                                                   "Hz, within the limits", t_hl))]
     found = [(label, b, t) for label, b, t in best if b is not None]
     n_all = sum(len(t) for _, _, t in best)
     if found:
         label, b, t = max(found, key=lambda x: x[1]["speed_at_switch"])
-        lines += [f"**Finding.** The best gait found for {real.name if real is not None else real_cmd} ({label}): "
-                  f"{_gait(b)}: {b['speed_at_switch']:.3f} m/s at the switch, {b['final_speed']:.3f} m/s at the end, "
-                  f"peak |tau_rho| {b['peak_tau_rho']:.0f} N m, peak |tau_delta| {b['peak_tau_delta']:.0f} N m "
-                  f"({sum(int(t['stabilized'].sum()) for _, _, t in best)} of {n_all} runs stabilized).", ""]
+        n_st = sum(int(t["stabilized"].sum()) for _, _, t in best)
+        stab = pd_concat([t[t["stabilized"]] for _, _, t in best])
+        txt = (f"**Finding.** The best gait found for {name} ({label}): {_gait(b)}: {b['speed_at_switch']:.3f} m/s "
+               f"at the switch, {b['final_speed']:.3f} m/s at the end, peak |tau_rho| {b['peak_tau_rho']:.0f} N m, "
+               f"peak |tau_delta| {b['peak_tau_delta']:.0f} N m. {n_st} of {n_all} runs of the real bicycle's maps end "
+               f"stabilized, all with initial roll rates {stab['roll_rate'].min():+.3g} to "
+               f"{stab['roll_rate'].max():+.3g} rad/s and gait frequencies {stab['frequency'].min():.3g}-"
+               f"{stab['frequency'].max():.3g} Hz ({stab['frequency'].min() / DEFAULT_GAIT['frequency']:.1f}x the "
+               f"seed's {DEFAULT_GAIT['frequency']:g} Hz or more)")
+        lim = [(lb, bb) for lb, bb, _ in found if "limits" in lb]
+        if lim:
+            lb, bb = max(lim, key=lambda x: x[1]["speed_at_switch"])
+            txt += (f"; within the human-scale limits the best is {_gait(bb)} ({lb}): {bb['speed_at_switch']:.3f} m/s "
+                    f"at the switch")
+        else:
+            txt += "; within the human-scale limits none ends stabilized"
+        txt += (". The seed's gait itself does not carry over: the scenario's roll kick makes the lean loop run away, "
+                "and at the seed's frequencies the gait does not pass v_c.")
+        lines += [txt, ""]
     else:
         lines += [f"**Finding: no gait in the swept range propels this bicycle to a speed where it can be "
                   f"stabilized** (0 of {n_all} runs; delta_a {AMPLITUDE[0]:g}-{AMPLITUDE[1]:g} rad, "
-                  f"{FREQUENCY[0]:g}-{FREQUENCY[1]:g} Hz, initial roll rates {DEFAULT_GAIT['roll_rate']:g}, 0 and "
+                  f"{FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz, initial roll rates {DEFAULT_GAIT['roll_rate']:g}, 0 and "
                   f"{REAL_ROLL_RATE[0]:g} to {REAL_ROLL_RATE[1]:g} rad/s, with and without the human-scale limits). "
                   f"The seed's sinusoidal gait and the scenario's lean loop do not carry over to a measured upper "
                   f"body: with the scenario's initial roll rate the lean loop runs away "
