@@ -47,6 +47,10 @@ LEAN_LIMIT = (100.0, 700.0)
 AMPLITUDE = (0.2, 0.6)
 FREQUENCY = (0.5, 2.0)
 ROLL_RATE = (-0.3, 0.3)
+#: Initial roll rates of the real bicycle's roll-rate map [rad/s] (its lean loop tolerates only small ones).
+REAL_ROLL_RATE = (-0.05, 0.05)
+#: Gait frequencies of the real bicycle's high-frequency maps [Hz] (its fastest gaits from rest are at the top of FREQUENCY).
+REAL_HIGH_FREQUENCY = (2.0, 5.0)
 #: Sweep directory kept between runs (under out/, which git ignores).
 DEFAULT_CACHE = "out/gait_maps_data"
 #: The seed's gait (Sec. 4.4) and the scenario's initial roll rate.
@@ -94,12 +98,32 @@ def _maps(resolution: int, real_params, real_label: Optional[str] = None) -> Lis
     ]
     real_label = real_label or (str(real_params) if real_params is not None else None)
     if real_params is not None:
+        rest = {"roll_rate": 0.0}
+        rroll = _axis(*REAL_ROLL_RATE, n)
+        rroll.extend(v for v in (0.0,) if v not in rroll)
+        rroll.sort()
         maps += [
             dict(id="real_amplitude_frequency", params=real_params, grid={"amplitude": amp, "frequency": freq},
                  fixed={}, title=f"{real_label}: amplitude x frequency"),
             dict(id="real_amplitude_frequency_limited", params=real_params,
                  grid={"amplitude": amp, "frequency": freq}, fixed=dict(HUMAN_LIMITS),
                  title=f"{real_label}, human torque limits: amplitude x frequency"),
+            dict(id="real_roll_rate_amplitude", params=real_params, grid={"roll_rate": rroll, "amplitude": amp},
+                 fixed={"frequency": FREQUENCY[1]},
+                 title=f"{real_label}: initial roll rate x amplitude ({FREQUENCY[1]:g} Hz)"),
+            dict(id="real_amplitude_frequency_rest", params=real_params, grid={"amplitude": amp, "frequency": freq},
+                 fixed=dict(rest), title=f"{real_label}: amplitude x frequency, initial roll rate 0"),
+            dict(id="real_amplitude_frequency_rest_limited", params=real_params,
+                 grid={"amplitude": amp, "frequency": freq}, fixed={**rest, **HUMAN_LIMITS},
+                 title=f"{real_label}, human torque limits: amplitude x frequency, initial roll rate 0"),
+            dict(id="real_amplitude_high_frequency_rest", params=real_params,
+                 grid={"amplitude": amp, "frequency": _axis(*REAL_HIGH_FREQUENCY, n)}, fixed=dict(rest),
+                 title=f"{real_label}: amplitude x frequency {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz, "
+                       "initial roll rate 0"),
+            dict(id="real_amplitude_high_frequency_rest_limited", params=real_params,
+                 grid={"amplitude": amp, "frequency": _axis(*REAL_HIGH_FREQUENCY, n)}, fixed={**rest, **HUMAN_LIMITS},
+                 title=f"{real_label}, human limits: amplitude x frequency {REAL_HIGH_FREQUENCY[0]:g}-"
+                       f"{REAL_HIGH_FREQUENCY[1]:g} Hz, roll rate 0"),
         ]
     return maps
 
@@ -159,7 +183,191 @@ def _summary_line(t) -> str:
     return out
 
 
-def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_params, resolution, wall) -> str:
+def _upper_body(params) -> dict:
+    """The rider's upper body of ``params``: mass [kg], arm |com - hinge| [m], lean inertia about the hinge [kg m^2]."""
+    r = params.rider
+    d = np.subtract(r.com, r.hinge)
+    return {"mass": r.mass, "arm": float(np.linalg.norm(d)),
+            "inertia": float(np.asarray(r.inertia)[0][0] + r.mass * (d[1] ** 2 + d[2] ** 2)),
+            "gravity_torque": float(r.mass * params.gravity * np.linalg.norm(d))}
+
+
+def _statuses(t) -> str:
+    return ", ".join(f"{k} {v}" for k, v in t["status"].value_counts().items())
+
+
+def _real_section(maps: List[dict], tables: Dict[str, object], real_cmd: str, real) -> List[str]:
+    """The page's section on the real bicycle: its maps, and what they show (every number from the tables)."""
+    from ..control.limits import LEAN_TORQUE_FACTOR
+    from ..params import resolve_params
+
+    t_r, t_rl = tables["real_amplitude_frequency"], tables["real_amplitude_frequency_limited"]
+    t_rr = tables["real_roll_rate_amplitude"]
+    t_z, t_zl = tables["real_amplitude_frequency_rest"], tables["real_amplitude_frequency_rest_limited"]
+    seed_vc = tables["seed_amplitude_frequency"]["critical_speed"].dropna()
+    vc = t_r["critical_speed"].dropna()
+    vc = float(vc.iloc[0]) if len(vc) else None
+    name = real.name if real is not None else real_cmd
+    lines = [f"`{real_cmd}` ({name})"
+             + (": a bicycle and rider measured for bicycleparameters, the rider split at the hips onto the lean "
+                "hinge by the rule of `bike_pin.params.bicycleparameters` (the lower body rides with the rear frame, "
+                "the upper body leans)." if real_cmd.startswith("bicycleparameters:") else ".")
+             + (" `--bp-data` is the project's test data: regenerate the page from a checkout."
+                if "tests/data" in real_cmd else "")]
+    if real is not None and real.rider is not None:
+        u, s = _upper_body(real), _upper_body(resolve_params("seed"))
+        lines[-1] += (f" Its upper body: {u['mass']:.1f} kg, mass centre {u['arm']:.3f} m from the hinge, lean "
+                      f"inertia about the hinge {u['inertia']:.2f} kg m^2; the seed's idealized rider: "
+                      f"{s['mass']:.1f} kg, {s['arm']:.3f} m, {s['inertia']:.2f} kg m^2 (its I_xx alone is "
+                      f"{np.asarray(resolve_params('seed').rider.inertia)[0][0]:.0f} kg m^2, an idealization): the real "
+                      f"upper body has {u['inertia'] / s['inertia']:.2f} of the seed rider's lean inertia. The "
+                      f"run stops with status `torque_limit` where |tau_rho| reaches {LEAN_TORQUE_FACTOR:g} x "
+                      f"m g |c - h| = {LEAN_TORQUE_FACTOR * u['gravity_torque']:.0f} N m (`bike_pin/control/limits.py`).")
+    if vc is not None:
+        lines[-1] += (f" Its io-phi-rho critical speed is v_c = {vc:.4f} m/s"
+                      + (f" (the seed's: {float(seed_vc.iloc[0]):.4f} m/s)" if len(seed_vc) else "") + ".")
+    lines.append("")
+    for m in maps:
+        if m["id"].startswith("real_"):
+            t = tables[m["id"]]
+            lines += [f"### {m['title'][0].upper()}{m['title'][1:]}", "", f"![{m['title']}]({m['id']}.png)", "",
+                      _summary_line(t), ""]
+    # what they show
+    lines += ["### What the real bicycle's maps show", ""]
+    tl = t_r[t_r["status"] == "torque_limit"]
+    txt = (f"**With the scenario's initial roll rate** ({DEFAULT_GAIT['roll_rate']:g} rad/s) {len(tl)} of {len(t_r)} "
+           f"gaits end with `torque_limit`")
+    if len(tl):
+        txt += (f", at t = {tl['t_event'].min():.2f}-{tl['t_event'].max():.2f} s (median {tl['t_event'].median():.2f} "
+                f"s), the upper body leaned to |rho| = {tl['max_abs_rho'].median():.2f} rad (median) by then")
+        if len(tl) == len(t_r) and tl["t_event"].max() < 0.5 / FREQUENCY[1]:
+            txt += (f": every run stops within the first half swing ({0.5 / FREQUENCY[1]:g} s) of the fastest gait, "
+                    "whatever the gait")
+    txt += "."
+    if len(tl) > len(t_r) / 2:
+        txt += (" At rest the bicycle cannot steer itself upright (no speed, no steering balance): the "
+                "pole-placement law (the scenario's poles, placed on this bicycle's own linearization at v = 0) "
+                "balances the roll kick with the reaction of the lean torque alone, and the angular momentum the "
+                "upper body must take from the frame is its lean inertia times its lean rate, so a body with a "
+                "fraction of the seed rider's lean inertia must lean that much faster and farther; the law then asks "
+                "for more lean torque than the bound.")
+    fl = t_rl[t_rl["status"] == "fell"]
+    if len(fl):
+        txt += (f" Within the human-scale limits the law cannot have that torque: {len(fl)} of {len(t_rl)} gaits fall, "
+                f"at t = {fl['t_event'].median():.2f} s (median), the lean torque on its limit "
+                f"{100 * fl['lean_saturation_fraction'].median():.0f} % of the run (median) and the upper body "
+                f"swung to |rho| = {fl['max_abs_rho'].median():.1f} rad (median; the model has no stop on the lean "
+                "hinge)" + (f"; the others: {_statuses(t_rl[t_rl['status'] != 'fell'])}" if len(fl) < len(t_rl)
+                            else "") + ".")
+    rr = t_rr.sort_values("roll_rate")
+    fin = rr[rr["status"] == "finished"]
+    if len(fin):
+        txt += (f" The roll-rate map ({FREQUENCY[1]:g} Hz) brackets it: runs finish only for initial roll rates "
+                f"{fin['roll_rate'].min():+.3f} to {fin['roll_rate'].max():+.3f} rad/s ({len(fin)} of {len(rr)} runs; "
+                f"the others: " + _statuses(rr[rr["status"] != "finished"]) + ").")
+    else:
+        txt += f" On the roll-rate map ({FREQUENCY[1]:g} Hz) no run finishes ({_statuses(rr)})."
+    lines += [txt, ""]
+    # from rest
+    fz = t_z[t_z["status"] == "finished"]
+    txt = (f"**From rest (initial roll rate 0)** {len(fz)} of {len(t_z)} gaits finish (" + _statuses(t_z) + ")")
+    if len(fz):
+        b = fz.loc[fz["speed_at_switch"].idxmax()]
+        txt += (f"; the fastest, {_gait(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch"
+                + (f", {100 * b['speed_at_switch'] / vc:.0f} % of v_c" if vc else "")
+                + f", with peak |tau_rho| {b['peak_tau_rho']:.0f} N m ({b['rms_tau_rho_gait']:.0f} N m rms during the "
+                  f"gait) and peak |tau_delta| {b['peak_tau_delta']:.0f} N m; the finished gaits are at "
+                  f"{fz['frequency'].min():.3g}-{fz['frequency'].max():.3g} Hz")
+        if b["frequency"] >= FREQUENCY[1] - 0.1 * (FREQUENCY[1] - FREQUENCY[0]):
+            txt += (f" (the fastest gaits sit at the top of the swept frequencies, up to {FREQUENCY[1]:g} Hz: the "
+                    "high-frequency maps go on from there)")
+        above = fz[fz["speed_at_switch"] > vc] if vc else fz.iloc[:0]
+        txt += (f". {len(above)} of them switch above v_c" if vc else "") + "."
+    else:
+        txt += "."
+    fzl = t_zl[t_zl["status"] == "finished"]
+    txt += (f" Within the human-scale torque limits {len(fzl)} of {len(t_zl)} finish (" + _statuses(t_zl) + ")")
+    if len(fzl):
+        b = fzl.loc[fzl["speed_at_switch"].idxmax()]
+        txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+    txt += "."
+    lines += [txt, ""]
+    # higher gait frequencies, from rest
+    t_h, t_hl = tables["real_amplitude_high_frequency_rest"], tables["real_amplitude_high_frequency_rest_limited"]
+    for label, t in ((f"**From rest at {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz**", t_h),
+                     ("**The same within the human-scale limits:**", t_hl)):
+        f_ = t[t["status"] == "finished"]
+        st = t[t["stabilized"]]
+        txt = f"{label} {len(f_)} of {len(t)} gaits finish and {len(st)} end stabilized (" + _statuses(t) + ")"
+        if len(st):
+            b = st.loc[st["speed_at_switch"].idxmax()]
+            lo = st.loc[st["frequency"].idxmin()]
+            txt += (f"; the lowest gait frequency with a stabilized gait is {lo['frequency']:.3g} Hz (delta_a = "
+                    f"{lo['amplitude']:.3g} rad, {lo['speed_at_switch']:.3f} m/s at the switch); the fastest "
+                    f"stabilized gait, {_gait(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch and "
+                    f"{b['final_speed']:.3f} m/s at the end, with peak |tau_rho| {b['peak_tau_rho']:.0f} N m "
+                    f"({b['rms_tau_rho_gait']:.0f} N m rms during the gait) and peak |tau_delta| "
+                    f"{b['peak_tau_delta']:.0f} N m ({b['rms_tau_delta_gait']:.0f} N m rms)")
+        elif len(f_):
+            b = f_.loc[f_["speed_at_switch"].idxmax()]
+            txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+        lines += [txt + ".", ""]
+    # the finding
+    best = [(label, _best(t), t) for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl),
+                                                  ("from rest", t_z), ("from rest, within the limits", t_zl),
+                                                  ("on the roll-rate map", t_rr),
+                                                  (f"from rest, {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz",
+                                                   t_h),
+                                                  (f"from rest, {REAL_HIGH_FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} "
+                                                   "Hz, within the limits", t_hl))]
+    found = [(label, b, t) for label, b, t in best if b is not None]
+    n_all = sum(len(t) for _, _, t in best)
+    if found:
+        label, b, t = max(found, key=lambda x: x[1]["speed_at_switch"])
+        n_st = sum(int(t["stabilized"].sum()) for _, _, t in best)
+        stab = pd_concat([t[t["stabilized"]] for _, _, t in best])
+        txt = (f"**Finding.** The best gait found for {name} ({label}): {_gait(b)}: {b['speed_at_switch']:.3f} m/s "
+               f"at the switch, {b['final_speed']:.3f} m/s at the end, peak |tau_rho| {b['peak_tau_rho']:.0f} N m, "
+               f"peak |tau_delta| {b['peak_tau_delta']:.0f} N m. {n_st} of {n_all} runs of the real bicycle's maps end "
+               f"stabilized, all with "
+               + (f"initial roll rate {stab['roll_rate'].min():g} rad/s" if stab["roll_rate"].min() == stab["roll_rate"].max()
+                  else f"initial roll rates {stab['roll_rate'].min():+.3g} to {stab['roll_rate'].max():+.3g} rad/s")
+               + f" and gait frequencies {stab['frequency'].min():.3g}-"
+               f"{stab['frequency'].max():.3g} Hz ({stab['frequency'].min() / DEFAULT_GAIT['frequency']:.1f}x the "
+               f"seed's {DEFAULT_GAIT['frequency']:g} Hz or more)")
+        lim = [(lb, bb) for lb, bb, _ in found if "limits" in lb]
+        if b["frequency"] >= REAL_HIGH_FREQUENCY[1] or b["amplitude"] >= AMPLITUDE[1]:
+            txt += "; the best gait is on the edge of the swept range, so faster ones may lie beyond it"
+        if lim:
+            lb, bb = max(lim, key=lambda x: x[1]["speed_at_switch"])
+            txt += (f"; within the human-scale limits the best is {_gait(bb)} ({lb}): {bb['speed_at_switch']:.3f} m/s "
+                    f"at the switch, a steer swinging at up to 2 pi delta_a / T = "
+                    f"{2 * math.pi * bb['amplitude'] * bb['frequency']:.1f} rad/s")
+        else:
+            txt += "; within the human-scale limits none ends stabilized"
+        if not t_r["stabilized"].any() and not t_z["stabilized"].any():
+            txt += (f". The seed's gait family at the seed's frequencies ({FREQUENCY[0]:g}-{FREQUENCY[1]:g} Hz) does not "
+                    "carry over: with the scenario's roll kick the lean loop runs away, and from rest the gait does not "
+                    "pass v_c")
+        txt += "."
+        lines += [txt, ""]
+    else:
+        lines += [f"**Finding: no gait in the swept range propels this bicycle to a speed where it can be "
+                  f"stabilized** (0 of {n_all} runs; delta_a {AMPLITUDE[0]:g}-{AMPLITUDE[1]:g} rad, "
+                  f"{FREQUENCY[0]:g}-{REAL_HIGH_FREQUENCY[1]:g} Hz, initial roll rates {DEFAULT_GAIT['roll_rate']:g}, 0 and "
+                  f"{REAL_ROLL_RATE[0]:g} to {REAL_ROLL_RATE[1]:g} rad/s, with and without the human-scale limits). "
+                  f"The seed's sinusoidal gait and the scenario's lean loop do not carry over to a measured upper "
+                  f"body: with the scenario's initial roll rate the lean loop runs away "
+                  f"({int((t_r['status'] == 'torque_limit').sum())} of {len(t_r)} runs `torque_limit`)"
+                  + (f", and from rest the fastest finished gait reaches {fz['speed_at_switch'].max():.3f} m/s at the "
+                     f"switch, below v_c" if len(fz) and vc and fz["speed_at_switch"].max() <= vc else "")
+                  + ". Propelling this bicycle needs more than another point of the seed's gait family: a gait "
+                    "designed for it (e.g. `bike-pin optimize --params ...`) or a lean loop tuned to a real body.", ""]
+    return lines
+
+
+def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_params, resolution, wall,
+                real_obj=None) -> str:
     from .sweep import option_default, scenario_options
 
     defaults = {n: option_default(o, "propulsion") for n, o in scenario_options("propulsion").items()}
@@ -173,7 +381,8 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
     d = _row_at(t_af, amplitude=0.4, frequency=1.0)
     lines = ["# Gait maps: which steering gaits propel the bicycle from rest", "",
              "<!-- generated by `bike-pin gait-maps`; do not edit by hand -->", "",
-             f"Generated by `bike-pin gait-maps --out docs --resolution {resolution}` "
+             f"Generated by `bike-pin gait-maps --out docs --resolution {resolution}"
+             + (f" --real-params {real_params}" if real_params else "") + "` "
              f"({sum(len(t) for t in tables.values())} runs of the `propulsion` scenario). "
              "Each map is a `bike-pin sweep propulsion` over two settings: the gait (Eq. 16-17) runs for 12 s, "
              "then the io-phi-rho controller (Sec. 4.3) tries to stabilize the bicycle until t = 20 s. Colour: "
@@ -196,7 +405,7 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
                   "`bike-pin gait-maps --out docs --resolution 20` (400 points per map).*", ""]
     # -- maps
     for m in maps:
-        if m["title"] is None:
+        if m["title"] is None or m["id"].startswith("real_"):
             continue
         t = tables[m["id"]]
         lines += [f"## {m['title'][0].upper()}{m['title'][1:]}", "", f"![{m['title']}]({m['id']}.png)", "",
@@ -326,26 +535,11 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
     # real bicycle
     lines += ["## A real bicycle with a leaning rider", ""]
     if real_params:
-        t_r, t_rl = tables["real_amplitude_frequency"], tables["real_amplitude_frequency_limited"]
-        vc = t_r["critical_speed"].dropna()
-        lines.append(f"Its io-phi-rho critical speed: "
-                     + (f"v_c = {vc.iloc[0]:.4f} m/s." if len(vc) else "none found (see the statuses)."))
-        lines.append("")
-        for label, t in (("without torque limits", t_r), ("within the human-scale limits", t_rl)):
-            b = _best(t)
-            if b is None:
-                lines.append(f"- `{real_params}`, {label}: no gait in the swept range (delta_a {AMPLITUDE[0]}-"
-                             f"{AMPLITUDE[1]} rad, {FREQUENCY[0]}-{FREQUENCY[1]} Hz) ends upright and "
-                             f"stabilized ({len(t)} runs).")
-            else:
-                lines.append(f"- `{real_params}`, {label}: best gait {_gait(b)}: {b['speed_at_switch']:.3f} m/s "
-                             f"at the switch, peak |tau_rho| {b['peak_tau_rho']:.0f} N m, peak |tau_delta| "
-                             f"{b['peak_tau_delta']:.0f} N m ({int(t['stabilized'].sum())} of {len(t)} gaits "
-                             f"stabilized).")
-        lines.append("")
+        lines += _real_section(maps, tables, real_params, real_obj)
     else:
         lines += ["Not generated: run `bike-pin gait-maps --out docs --real-params SET` with the parameter set of "
-                  "a real bicycle with a leaning rider (e.g. one converted from bicycleparameters).", ""]
+                  "a real bicycle with a leaning rider (e.g. `bicycleparameters:NAME+RIDER --bp-data DIR "
+                  "--lean-rider`).", ""]
     lines += ["## Reproduce", "", "```", f"bike-pin gait-maps --out docs --resolution {resolution}"
               + (f" --real-params {real_params}" if real_params else ""), "```", "",
               f"The sweeps are kept in `--cache` (default `{DEFAULT_CACHE}`, not under version control): a rerun "
@@ -358,7 +552,8 @@ def _write_page(out: Path, maps: List[dict], tables: Dict[str, object], real_par
 
 
 def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, scheduler: Optional[str] = None,
-             cache=None, real_params=None, quiet: bool = False, backend: Optional[str] = None) -> int:
+             cache=None, real_params=None, quiet: bool = False, backend: Optional[str] = None, bp_data=None,
+             lean_rider: bool = False) -> int:
     """Run the sweeps, draw the maps into ``out`` and write ``out/gait_maps.md``; exit status 0.
 
     Parameters
@@ -374,6 +569,10 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     real_params : str or BicycleParams, optional
         A real bicycle with a leaning rider (spec or parameter set): its maps
         and best gait are added to the page.
+    bp_data, lean_rider : optional
+        For ``real_params = "bicycleparameters:NAME+RIDER"``: the
+        bicycleparameters data directory and the leaning-rider split
+        (:func:`bike_pin.params.resolve_params`).
     backend : {"compiled", "numpy"}, optional
         Dynamics backend of the workers' models (default: theirs).
     """
@@ -384,9 +583,30 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache = Path(cache) if cache else Path(DEFAULT_CACHE)
-    # a parameter set (e.g. converted from bicycleparameters with a leaning rider) or its spec
-    real_label = getattr(real_params, "name", real_params)
+    # a parameter set (e.g. converted from bicycleparameters with a leaning rider) or its spec, resolved once
+    real_cmd, real_kw, real_label, real_obj = None, {}, None, None
+    if real_params is not None:
+        from ..params import BicycleParams, resolve_params
+
+        if isinstance(real_params, BicycleParams):
+            if bp_data is not None or lean_rider:
+                raise SweepError("--bp-data / --lean-rider apply to --real-params bicycleparameters:NAME+RIDER only")
+            real_cmd, real_obj = real_params.name, real_params
+        else:
+            real_cmd = str(real_params) + (f" --bp-data {bp_data}" if bp_data is not None else "") \
+                + (" --lean-rider" if lean_rider else "")
+            spec = str(real_params)
+            resolved = resolve_params(spec, bp_data=bp_data, lean_rider=lean_rider)  # checked before any work
+            real_params, real_label, real_obj = resolved, resolved.name, resolved
+            if spec.startswith("bicycleparameters:"):  # the sweep resolves (and keys) the spec itself
+                real_params, real_kw = spec, {"bp_data": bp_data, "lean_rider": lean_rider}
+    elif bp_data is not None or lean_rider:
+        raise SweepError("--bp-data / --lean-rider need --real-params bicycleparameters:NAME+RIDER")
+    real_label = getattr(real_params, "name", real_label)
     maps = _maps(resolution, real_params, real_label)
+    for m in maps:
+        if m["id"].startswith("real_"):
+            m["kw"] = real_kw
     show = not quiet and sys.stderr.isatty()
     wall0 = time.perf_counter()
     client, cluster = _start_client(workers, scheduler)
@@ -394,7 +614,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
     try:
         for m in maps:
             t = sweep("propulsion", [m["params"]], grid=m["grid"], fixed=m["fixed"], out=cache, client=client,
-                      progress=show, backend=backend)
+                      progress=show, backend=backend, **m.get("kw", {}))
             if t.attrs["summary"]["lost"]:
                 raise SweepError(f"{t.attrs['summary']['lost']} points of {m['id']} were lost; rerun to compute them")
             tables[m["id"]] = t
@@ -409,7 +629,7 @@ def generate(out="docs", resolution: int = 20, workers: Optional[int] = None, sc
         client.close()
         if cluster is not None:
             cluster.close()
-    _write_page(out, maps, tables, real_label, resolution, time.perf_counter() - wall0)
+    _write_page(out, maps, tables, real_cmd, resolution, time.perf_counter() - wall0, real_obj)
     if not quiet:
         print(f"wrote {out / 'gait_maps.md'}", file=sys.stderr)
     return 0
