@@ -229,7 +229,7 @@ def main() -> int:
 
 
 #: Sweep benchmark: points (a grid of the seed's gait), run length [s], worker counts.
-SWEEP_GRID = {"amplitude": [0.35, 0.4], "frequency": [0.9, 1.0, 1.1, 1.2], "roll_rate": [-0.1, 0.1]}
+SWEEP_GRID = {"amplitude": [0.35, 0.4, 0.45], "frequency": [0.9, 1.0, 1.1, 1.2], "roll_rate": [-0.1, 0.0, 0.1, 0.2]}
 SWEEP_DURATION = 20.0
 SWEEP_WORKERS = (1, 2)
 
@@ -285,6 +285,10 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
         try:
             t0 = time.perf_counter()
             client.run(_warm_worker)
+            # one short point per worker: the worker's model cache, critical speed and first-run imports
+            with tempfile.TemporaryDirectory() as d:
+                sweep("propulsion", ["seed"], grid={"amplitude": [0.2 + 0.01 * i for i in range(2 * w)]},
+                      fixed={"duration": 1.0, "switch_time": 0.5}, out=d, client=client)
             warm = time.perf_counter() - t0
             with tempfile.TemporaryDirectory() as d:
                 t0 = time.perf_counter()

@@ -19,6 +19,7 @@ so we write the damping term with a minus sign and a positive gain.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Optional
 
 import numpy as np
@@ -58,12 +59,14 @@ def _propulsion_segments(model, opts):
         raise ScenarioError(f"propulsion balances with the rider's lean, but params {model.params.name!r} have no "
                             "lean hinge (no [rider] section; for a bicycleparameters rider use NAME+RIDER "
                             "--bp-data DIR --lean-rider)")
-    lin = linearize(model)
-    try:
-        K = design_pole_placement(lin)
-    except GainError as exc:
-        raise ScenarioError(f"cannot design the balancing gain for {model.params.name!r} "
-                            f"(poles {SEED_POLES} on its linearization at v = 0): {exc}") from None
+    K = _GAINS.get(model)
+    if K is None:
+        try:
+            K = _GAINS[model] = design_pole_placement(linearize(model))
+        except GainError as exc:
+            raise ScenarioError(f"cannot design the balancing gain for {model.params.name!r} "
+                                f"(poles {SEED_POLES} on its linearization at v = 0): {exc}") from None
+    K = K.copy()
     gait = SteeringGaitLaw(model, K, amplitude=float(_opt(opts, "amplitude")),
                            frequency=float(_opt(opts, "frequency")), Kp=float(_opt(opts, "steer_kp")),
                            Kd=float(_opt(opts, "steer_kd")), feedforward=bool(_opt(opts, "feedforward")))
@@ -73,8 +76,22 @@ def _propulsion_segments(model, opts):
     return [Segment(switch, gait, "gait")], K
 
 
+#: The gain design of each model, computed once: a model is immutable and the design (its
+#: linearization at v = 0, the critical-speed search) costs about as much as a 20 s run.
+_DESIGNS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+#: The balancing gain (Eq. 13) of each model, for the same reason.
+_GAINS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
 def _gain_design(model, K) -> dict:
-    """How the gains were designed for this bicycle, and the speed the stabilization needs."""
+    """How the gains were designed for this bicycle, and the speed the stabilization needs (cached per model)."""
+    design = _DESIGNS.get(model)
+    if design is None:
+        design = _DESIGNS[model] = _compute_gain_design(model)
+    return dict(design, poles=list(design["poles"]), state=list(design["state"]))
+
+
+def _compute_gain_design(model) -> dict:
     from .analysis import critical_speeds
     from .control.pole_placement import POLE_STATE, SEED_POLES
 

@@ -594,8 +594,13 @@ def _start_client(workers: Optional[int], scheduler: Optional[str]):
     n = int(workers) if workers else (os.cpu_count() or 1)
     if n < 1:
         raise SweepError(f"--workers must be >= 1, got {workers}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
+    import dask
+
+    # the workers' statistical profiler samples the running task every 10 ms: a few per cent of
+    # every point, for a dashboard view a sweep does not need
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
 
