@@ -235,17 +235,14 @@ def _param_case(capsys, tmp_path, old, new, match):
     f = tmp_path / "p.toml"
     f.write_text(text.replace(old, new, 1))
     code, out, err = cli(capsys, ["linearize", "--params", str(f)])
-    assert_one_line_error(code, err, match)
+    return code, err
 
 
-@pytest.mark.parametrize("old, new, match", PARAM_FILE_CASES_NOW)
+@pytest.mark.parametrize("old, new, match", PARAM_FILE_CASES_NOW + PARAM_FILE_CASES_PARAMS_LAYER)
 def test_param_file_bad_input(capsys, tmp_path, old, new, match):
-    _param_case(capsys, tmp_path, old, new, match)
-
-
-@pytest.mark.parametrize("old, new, match", PARAM_FILE_CASES_PARAMS_LAYER)
-def test_param_file_validation_layer(capsys, tmp_path, old, new, match):
-    _param_case(capsys, tmp_path, old, new, match)
+    """A parameter file no bicycle can have: exit 2, one line naming the field, no output."""
+    code, err = _param_case(capsys, tmp_path, old, new, match)
+    assert_one_line_error(code, err, match)
 
 
 # ---------------------------------------------------------------------------
