@@ -313,14 +313,14 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
     return out
 
 
-def main_sweep() -> int:
-    """``python benchmarks/run.py --sweep``: add ``sweep`` to results.json (the rest is kept)."""
+def add_entry(name: str, bench) -> int:
+    """Add (or replace) one entry ``name = bench()`` of results.json, keep the rest, refresh the README table."""
     path = HERE / "results.json"
     res = json.loads(path.read_text()) if path.exists() else {"machine": machine()}
-    res["sweep"] = bench_sweep()
+    res[name] = bench()
     path.write_text(json.dumps(res, indent=2) + "\n")
     write_readme_table(res)
-    print(json.dumps(res["sweep"], indent=1))
+    print(json.dumps(res[name], indent=1))
     return 0
 
 
@@ -351,17 +351,6 @@ def bench_optimize(duration: float = OPTIMIZE_DURATION, nodes: int = OPTIMIZE_NO
             "simulated_rel_error": None if sim is None else abs(sim - opt) / abs(opt),
             "best_sinusoid_speed": sm.get("best_sinusoid_speed"),
             "sinusoid_sweep_points": (sm.get("sinusoid_sweep") or {}).get("points")}
-
-
-def main_optimize() -> int:
-    """``python benchmarks/run.py --optimize``: add ``optimize`` to results.json (the rest is kept)."""
-    path = HERE / "results.json"
-    res = json.loads(path.read_text()) if path.exists() else {"machine": machine()}
-    res["optimize"] = bench_optimize()
-    path.write_text(json.dumps(res, indent=2) + "\n")
-    write_readme_table(res)
-    print(json.dumps(res["optimize"], indent=1))
-    return 0
 
 
 def compiled_rows(out: dict, rng) -> None:
@@ -496,9 +485,9 @@ def write_readme_table(res: dict) -> None:
 
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--sweep":
-        raise SystemExit(main_sweep())
+        raise SystemExit(add_entry("sweep", bench_sweep))
     if len(sys.argv) > 1 and sys.argv[1] == "--optimize":
-        raise SystemExit(main_optimize())
+        raise SystemExit(add_entry("optimize", bench_optimize))
     if len(sys.argv) > 1 and sys.argv[1] == "--table":
         write_readme_table(json.loads((HERE / "results.json").read_text()))
         raise SystemExit(0)

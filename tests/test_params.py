@@ -189,8 +189,9 @@ def test_presets_do_not_warn_but_plain_constructors_do():
     with warnings.catch_warnings():
         warnings.simplefilter("error", ParameterWarning)
         get_preset("seed")  # curated: its idealized rider is documented, not warned about
-    with pytest.warns(InertiaWarning):
+    with pytest.warns(InertiaWarning) as record:
         seed()
+    assert any(issubclass(w.category, InertiaWarning) for w in record)
 
 
 def test_numpy_numbers_are_numbers():
