@@ -236,6 +236,67 @@ def test_lean_rider_split_is_physical(jason):
     assert abs(r.hinge[1]) < 1e-12 and abs(r.com[1]) < 1e-12
 
 
+#: Runs in a fresh interpreter: imports each (bicycle, rider, lean) of argv[1] (JSON) twice, in that order,
+#: and prints, per import, every float of params.to_dict() and of the sigmas, and whether yeadon's class-level
+#: density tables were left as they were.
+_IMPORT_TWICE = r"""
+import copy, json, sys, warnings
+warnings.simplefilter("ignore")
+from yeadon import Human
+from bike_pin.params import bicycleparameters as bpc
+
+def floats(obj, path=""):
+    if isinstance(obj, dict):
+        return [x for k in sorted(obj) for x in floats(obj[k], f"{path}.{k}")]
+    if isinstance(obj, (list, tuple)):
+        return [x for i, v in enumerate(obj) for x in floats(v, f"{path}[{i}]")]
+    return [[path, obj]] if isinstance(obj, float) else []
+
+tables = copy.deepcopy(Human.segmental_densities)
+out = []
+for name, rider, lean in json.loads(sys.argv[1]):
+    runs = []
+    for _ in range(2):
+        imp = bpc.import_bicycle(name, rider, sys.argv[2], lean_rider=lean)
+        runs.append(floats(imp.params.to_dict()) + floats(imp.sigmas, "sigma"))
+    out.append(runs)
+print(json.dumps({"imports": out, "yeadon_tables_kept": Human.segmental_densities == tables}))
+"""
+_CASES = [("Browser", None, False), ("Browser", "Jason", False), ("Browser", "Jason", True)]
+
+
+def _import_twice_in_a_fresh_process(cases):
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    r = subprocess.run([sys.executable, "-c", _IMPORT_TWICE, json.dumps(cases), str(BP_DATA)], capture_output=True,
+                       text=True, timeout=300, env=env, cwd=str(ROOT))
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.splitlines()[-1])
+
+
+def _assert_identical(a, b, what):
+    assert [k for k, _ in a] == [k for k, _ in b], what
+    differ = [(k, x, y) for (k, x), (_, y) in zip(a, b) if not (x == y and math.copysign(1, x) == math.copysign(1, y))]
+    assert not differ, f"{what}: {len(differ)} floats differ, e.g. {differ[:4]}"
+
+
+def test_importing_twice_in_one_process_is_bit_identical():
+    """Two imports in one process, and the first imports of two processes, give the same floats (==, not approx).
+
+    yeadon's Human scales its class-level density tables to the rider's mass in place; without a fresh copy
+    per import the second Browser+Jason differs from the first in the last digits (mB 93.36000000000001 vs
+    93.36).  The second process imports in the reverse order: the first import of each case must not depend
+    on what was imported before it.
+    """
+    got = _import_twice_in_a_fresh_process(_CASES)
+    assert got["yeadon_tables_kept"], "an import changed yeadon.Human.segmental_densities"
+    for case, (first, second) in zip(_CASES, got["imports"]):
+        assert len(first) > 20  # every field of the parameter set is compared
+        _assert_identical(first, second, f"{case}: second import vs first")
+    other = _import_twice_in_a_fresh_process(_CASES[::-1])
+    for case, (first, _), (first_other, _) in zip(_CASES, got["imports"], other["imports"][::-1]):
+        _assert_identical(first, first_other, f"{case}: first import of another process")
+
+
 def test_split_rider_conserves_the_rider():
     m, c, inertia = 80.0, np.array([0.3, 0.0, 1.2]), np.diag([10.0, 11.0, 3.0])
     s = bpc.split_rider(m, c, inertia, hinge=(0.3, 0.0, 0.95))

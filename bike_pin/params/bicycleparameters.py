@@ -56,6 +56,9 @@ approximation, with an explicit hinge).
 from __future__ import annotations
 
 import contextlib
+import copy
+import functools
+import importlib.util
 import io
 import math
 import os
@@ -109,6 +112,56 @@ def _quiet():
         yield
 
 
+@functools.lru_cache(maxsize=None)
+def _shipped_yeadon_densities() -> Dict[str, Dict[str, float]]:
+    """yeadon's segmental density tables as its source defines them (never scaled by a Human).
+
+    Read by executing ``yeadon/human.py`` afresh into a private module (not
+    ``sys.modules``): the class attribute of the imported ``yeadon.Human`` may
+    already carry the mass scaling of any Human built earlier in the process
+    (see :func:`_fresh_yeadon_densities`).
+    """
+    spec = importlib.util.find_spec("yeadon.human")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return copy.deepcopy(module.Human.segmental_densities)
+
+
+@contextlib.contextmanager
+def _fresh_yeadon_densities():
+    """Let the yeadon humans built inside start from yeadon's shipped densities.
+
+    ``yeadon.Human.__init__`` scales the densities to the rider's measured mass
+    (``Human.scale_human_by_mass``, yeadon 2.0.1 ``human.py``) by writing
+    ``self.segmental_densities[key][segment] = density * massratio``; the dict
+    is the *class* attribute, shared by every Human of the process.  A second
+    Human therefore starts from the densities the first one scaled, its mass
+    ratio is 1 within round-off instead of ``83.5 / mass``, and its segment
+    masses, mass centres and inertias differ from the first in the last digits
+    (Browser+Jason: ``mB`` 93.36000000000001, then 93.36).  Here the class gets
+    a fresh copy of the shipped tables for the duration, and the previous
+    tables are put back afterwards, so that every import computes the same
+    numbers as the first one of a fresh process, and other users of yeadon
+    see no change of ours.  A Human built inside keeps the tables it was
+    scaled with as its own attribute (``pin_densities``), so that its later
+    ``update()`` computes with them.
+    """
+    from yeadon import Human
+
+    previous = Human.__dict__["segmental_densities"]
+    tables = copy.deepcopy(_shipped_yeadon_densities())
+    Human.segmental_densities = tables
+
+    def pin_densities(human) -> None:
+        if human is not None:
+            human.segmental_densities = tables
+
+    try:
+        yield pin_densities
+    finally:
+        Human.segmental_densities = previous
+
+
 # ---------------------------------------------------------------------------
 # Values with uncertainty
 # ---------------------------------------------------------------------------
@@ -118,8 +171,23 @@ def nominal(value) -> float:
 
 
 def sigma(value) -> float:
-    """The standard deviation of an ``uncertainties`` number (0 for a float)."""
-    return float(getattr(value, "std_dev", 0.0))
+    """The standard deviation of an ``uncertainties`` number (0 for a float).
+
+    The same quantity as ``value.std_dev``, ``sqrt(sum_i (df/dx_i sigma_i)^2)``,
+    but summed with :func:`math.fsum`, whose correctly rounded result does not
+    depend on the order of the terms.  uncertainties sums them in the order of
+    its derivative dict, and that order is not reproducible: for a matrix
+    function (``unumpy.matrix.I``, used by bicycleparameters'
+    ``inertia.inertia_components`` for the frames' measured inertias) it
+    collects the variables in a ``set`` keyed by ``id()`` (uncertainties 3.2.3
+    ``unumpy/core.py``, ``func_with_deriv_to_uncert_func``), i.e. by memory
+    address, so ``std_dev`` differs in the last digit from one import to the
+    next.
+    """
+    components = getattr(value, "error_components", None)
+    if components is None:
+        return 0.0
+    return math.sqrt(math.fsum(float(c) ** 2 for c in components().values()))
 
 
 def nominal_values(pars: Mapping) -> Dict[str, float]:
@@ -587,10 +655,11 @@ def import_bicycle(name: str, rider: Optional[str] = None, path_to_data=None,
         raise ParameterError(f"bicycleparameters:{name}: --lean-rider needs a rider (NAME+RIDER)")
     raw = (d / "bicycles" / name / "RawData").is_dir()
     try:
-        with _quiet():
+        with _quiet(), _fresh_yeadon_densities() as pin_densities:
             bike = bp.Bicycle(name, pathToData=str(d), forceRawCalc=raw)
             if rider is not None:
                 bike.add_rider(rider, reCalc=raw)
+                pin_densities(bike.human)
     except ParameterError:
         raise
     except Exception as exc:  # bicycleparameters raises bare exceptions on bad data
