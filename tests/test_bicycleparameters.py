@@ -284,16 +284,18 @@ def test_importing_twice_in_one_process_is_bit_identical():
 
     yeadon's Human scales its class-level density tables to the rider's mass in place; without a fresh copy
     per import the second Browser+Jason differs from the first in the last digits (mB 93.36000000000001 vs
-    93.36).  The second process imports in the reverse order: the first import of each case must not depend
-    on what was imported before it.
+    93.36).  The second process imports in the reverse order, so that each case is also the first import of
+    a process: an import must not depend on what was imported before it.
     """
-    got = _import_twice_in_a_fresh_process(_CASES)
-    assert got["yeadon_tables_kept"], "an import changed yeadon.Human.segmental_densities"
-    for case, (first, second) in zip(_CASES, got["imports"]):
-        assert len(first) > 20  # every field of the parameter set is compared
-        _assert_identical(first, second, f"{case}: second import vs first")
-    other = _import_twice_in_a_fresh_process(_CASES[::-1])
-    for case, (first, _), (first_other, _) in zip(_CASES, got["imports"], other["imports"][::-1]):
+    runs = {}
+    for order in (_CASES, _CASES[::-1]):
+        got = _import_twice_in_a_fresh_process(order)
+        assert got["yeadon_tables_kept"], "an import changed yeadon.Human.segmental_densities"
+        for case, (first, second) in zip(order, got["imports"]):
+            assert len(first) > 20  # every field of the parameter set is compared
+            _assert_identical(first, second, f"{case}: second import vs first")
+            runs.setdefault(case, []).append(first)
+    for case, (first, first_other) in runs.items():
         _assert_identical(first, first_other, f"{case}: first import of another process")
 
 
