@@ -17,7 +17,11 @@ from typing import List, Optional
 import numpy as np
 
 from .contracts import SPEED_LIMIT  # the API's bound on every speed [m/s]
+from .jsonable import to_jsonable
 from .outputs import Outputs
+# the argparse types and the study commands' ranges (bike_pin.cli.number & co. stay importable)
+from .ranges import (MAX_ITER_RANGE, NODES_RANGE, RESOLUTION_RANGE, SEED_RANGE, SWEEP_MAX_POINTS,  # noqa: F401
+                     WORKERS_MAX, finite_float, number)
 
 #: Exit statuses (documented in the README, "Exit status").
 EXIT_OK = 0          # finished (for simulate: the run reached its final time)
@@ -48,65 +52,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
 
 
-def number(low: Optional[float] = None, high: Optional[float] = None, *, low_open: bool = False,
-           high_open: bool = False, unit: str = "", integer: bool = False):
-    """argparse ``type=`` for a finite float (``integer``: an int) in a range (``low_open``: ``low`` excluded).
-
-    The one helper for every numeric flag: its error names the valid range.
-    """
-    def show(x):
-        return str(int(x)) if integer else f"{x:g}"
-
-    parts = []
-    if low is not None:
-        parts.append(f"{'>' if low_open else '>='} {show(low)}")
-    if high is not None:
-        parts.append(f"{'<' if high_open else '<='} {show(high)}")
-    rng = " and ".join(parts)
-
-    def conv(text: str):
-        v = _integer(text) if integer else _finite_float(text)
-        if ((low is not None and (v < low or (low_open and v == low)))
-                or (high is not None and (v > high or (high_open and v == high)))):
-            raise argparse.ArgumentTypeError(f"must be {rng}{' ' + unit if unit else ''}, got {text!r}")
-        return v
-
-    conv.range_text = rng
-    conv.__name__ = "integer" if integer else "number"
-    return conv
-
-
-#: Ranges of the study commands' numeric options (checked before any work).
-#: Local Dask worker processes: more than any one machine's cores.
-WORKERS_MAX = 256
-#: Collocation intervals of the gait optimization: 300 is the docs' setting; beyond a few
-#: thousand, IPOPT's memory and time grow out of a command-line run.
-NODES_RANGE = (2, 2000)
-#: IPOPT iterations (and iterations per progress line).
-MAX_ITER_RANGE = (1, 100_000)
-#: Grid points per axis of the gait maps (20: the 400-point maps of the docs).
-RESOLUTION_RANGE = (2, 200)
-#: Seeds of Latin-hypercube samples (NumPy's ``default_rng`` takes non-negative integers).
-SEED_RANGE = (0, 2 ** 32 - 1)
-
-
-def _integer(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-
-
-def _finite_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
-    return v
-
-
 def parse_speeds(text: str) -> np.ndarray:
     """``A:B:STEP`` (inclusive grid) or a single value ``V`` -> speeds [m/s]."""
     parts = text.split(":")
@@ -135,17 +80,14 @@ def _eig_pairs(ev) -> list:
     return [[float(e.real), float(e.imag)] for e in ev]
 
 
-def _dump(obj) -> str:
+def _dump(obj, nonfinite: str = "keep") -> str:
+    """``obj`` as one line of JSON (:func:`bike_pin.jsonable.to_jsonable`); a resolved parameter set as its name."""
     def default(o):
         if hasattr(o, "geometry") and hasattr(o, "name"):  # a resolved BicycleParams
             return o.name
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        if isinstance(o, (np.floating, np.integer)):
-            return o.item()
         raise TypeError(type(o).__name__)
 
-    return json.dumps(obj, default=default)
+    return json.dumps(to_jsonable(obj, nonfinite=nonfinite, default=default))
 
 
 # ---------------------------------------------------------------------------
@@ -426,7 +368,7 @@ def cmd_sweep(args) -> int:
                 summary.setdefault("plots", []).append(path)
     if args.json:
         summary["table"] = table.to_dict(orient="records")
-        print(_dump(_nan_to_none(summary)))
+        print(_dump(summary, nonfinite="none"))
     else:
         print(f"sweep of {args.scenario}: {summary['points']} points, {summary['computed']} computed, "
               f"{summary['resumed']} resumed, {summary['failed']} did not finish "
@@ -438,22 +380,6 @@ def cmd_sweep(args) -> int:
         for p in summary.get("plots", []):
             print(f"plot written to {p}")
     return 0 if summary["lost"] == 0 else 1
-
-
-def _nan_to_none(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_nan_to_none(v) for v in obj]
-    if isinstance(obj, (np.floating,)):
-        return _nan_to_none(float(obj))
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    return obj
 
 
 def cmd_gait_maps(args) -> int:
@@ -505,31 +431,6 @@ def _backend_arg(sp) -> None:
     sp.add_argument("--backend", choices=BACKENDS, default=None,
                     help="dynamics backend (default: compiled where it can be built, else numpy; "
                          "or $BIKE_PIN_BACKEND)")
-
-
-def _optimize_ranges(sp) -> None:
-    """The ranges of ``optimize``'s numeric options, checked at parsing as every other flag.
-
-    The options are declared by :func:`bike_pin.studies.optimize_cli.add_arguments`;
-    the gait's amplitude and frequency take the propulsion scenario's ranges.
-    TODO: pass these types from ``add_arguments`` itself, then drop this function.
-    """
-    from .scenarios import OPTIONS
-
-    scen = {o.name: o for o in OPTIONS}
-    types = {"--nodes": (number(*NODES_RANGE, integer=True), f"{NODES_RANGE[0]} to {NODES_RANGE[1]}"),
-             "--max-iter": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}"),
-             "--every": (number(*MAX_ITER_RANGE, integer=True), f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}"),
-             "--workers": (number(0, WORKERS_MAX, integer=True), f"0 to {WORKERS_MAX}")}
-    for name in ("amplitude", "frequency"):
-        o = scen[name]
-        types["--" + name] = (number(o.low, o.high, low_open=o.low_open, high_open=o.high_open), o.range_text())
-    actions = {flag: a for a in sp._actions for flag in a.option_strings}
-    for flag, (conv, text) in types.items():
-        if flag not in actions:  # optimize-docs has only some of them
-            continue
-        actions[flag].type = conv
-        actions[flag].help = f"{actions[flag].help}; valid: {text}"
 
 
 def _checked_outputs(cmd):
@@ -602,7 +503,7 @@ def build_parser() -> argparse.ArgumentParser:
     params_arg(sp, default=None)
     from . import scenarios
 
-    scenarios.add_arguments(sp, _finite_float)
+    scenarios.add_arguments(sp, finite_float)
     sp.add_argument("--out", help="save the run (.npz; its directory must exist)")
     sp.add_argument("--plot", help="write a PNG of the run")
     sp.add_argument("--html", help="write a self-contained replay HTML file")
@@ -660,10 +561,8 @@ def build_parser() -> argparse.ArgumentParser:
     bp_args(sp, "--params")
     sp.add_argument("--grid", action="append", default=[], metavar="NAME=A:B:STEP",
                     help="sweep an option over an inclusive grid (or NAME=V1,V2,...); repeat for a product")
-    from .studies.sweep import MAX_POINTS
-
-    sp.add_argument("--samples", type=number(1, MAX_POINTS, integer=True),
-                    help=f"number of Latin-hypercube samples (with --seed and --range), 1 to {MAX_POINTS}")
+    sp.add_argument("--samples", type=number(1, SWEEP_MAX_POINTS, integer=True),
+                    help=f"number of Latin-hypercube samples (with --seed and --range), 1 to {SWEEP_MAX_POINTS}")
     sp.add_argument("--seed", type=number(*SEED_RANGE, integer=True),
                     help=f"seed of the Latin-hypercube samples, {SEED_RANGE[0]} to {SEED_RANGE[1]}")
     sp.add_argument("--range", action="append", default=[], metavar="NAME=A:B",
@@ -679,7 +578,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true",
                     help="one JSON object: points, computed, resumed, failed, wall_s, table")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
-    scenarios.add_arguments(sp, _finite_float)
+    scenarios.add_arguments(sp, finite_float)
     _backend_arg(sp)
     sp.set_defaults(func=_uses_backend(cmd_sweep), resolves_own_params=True)
 
@@ -711,17 +610,16 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("optimize", help="optimal steering gait (trajectory optimization, IPOPT), proved by simulation")
     from .studies import optimize_cli
 
-    optimize_cli.add_arguments(sp, params_arg, _finite_float)
-    _optimize_ranges(sp)
+    optimize_cli.add_arguments(sp, params_arg)
     _backend_arg(sp)
     sp.set_defaults(func=_uses_backend(_checked_outputs(optimize_cli.cmd_optimize)))
 
     sp = sub.add_parser("optimize-docs", help="regenerate docs/optimal_gait.md (two torque-limit settings)")
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--nodes", type=number(*NODES_RANGE, integer=True), default=300,
-                    help=f"collocation intervals, {NODES_RANGE[0]} to {NODES_RANGE[1]} (default: %(default)s)")
+                    help=f"collocation intervals, {NODES_RANGE[0]} to {NODES_RANGE[1]} (default: %(default)s); "
+                         f"valid: {NODES_RANGE[0]} to {NODES_RANGE[1]}")
     optimize_cli.sweep_arguments(sp)
-    _optimize_ranges(sp)
     _backend_arg(sp)
     sp.set_defaults(func=_uses_backend(_checked_outputs(optimize_cli.cmd_optimize_docs)))
 

@@ -14,7 +14,6 @@ of range is a :class:`ScenarioError` that lists what is valid.
 """
 from __future__ import annotations
 
-import math
 import numbers
 from dataclasses import dataclass
 from typing import Callable, Dict, Optional, Tuple
@@ -23,6 +22,7 @@ import numpy as np
 
 from .kinematics import complete_configuration, reference_configuration
 from .model import BicycleModel, ModelError, build_model
+from .ranges import Range
 from .simulate import Segment, SimulationResult, simulate
 
 
@@ -82,19 +82,17 @@ class Option:
             return self.default.get(scenario)
         return self.default
 
+    @property
+    def range(self) -> Range:
+        """The valid values of a ``"float"`` option: its ``low``, ``high``, ``low_open``, ``high_open``, ``nonzero``."""
+        return Range(self.low, self.high, low_open=self.low_open, high_open=self.high_open, nonzero=self.nonzero)
+
     def range_text(self) -> str:
         if self.kind == "bool":
             return "true or false"
         if self.kind.startswith("choice:"):
             return "one of " + ", ".join(self.choices)
-        parts = []
-        if self.low is not None:
-            parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
-        if self.high is not None:
-            parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
-        if self.nonzero:
-            parts.append("not 0")
-        return " and ".join(parts) or "any finite number"
+        return self.range.text()
 
     @property
     def choices(self) -> Tuple[str, ...]:
@@ -114,11 +112,7 @@ class Option:
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
             raise ScenarioError(f"{what} must be a number, got {value!r}")
         v = float(value)
-        bad = (not math.isfinite(v)
-               or (self.low is not None and (v < self.low or (self.low_open and v == self.low)))
-               or (self.high is not None and (v > self.high or (self.high_open and v == self.high)))
-               or (self.nonzero and v == 0.0))
-        if bad:
+        if not self.range.contains(v):
             raise ScenarioError(f"{self.flag} must be {self.range_text()} (option {self.name}), got {value!r}")
         return v
 

@@ -34,6 +34,7 @@ from scipy import integrate
 from scipy.optimize import brentq
 
 from .dynamics import energy, projected_state, reduced_terms_unchecked, rhs_jacobian
+from .jsonable import to_jsonable
 from .kinematics import (HOLONOMIC_TOL, max_holonomic_residual, project_configuration,
                          project_configuration_unchecked)
 from .model import BicycleModel, ModelError
@@ -659,17 +660,8 @@ def simulate(model: BicycleModel, q0: np.ndarray, v0: np.ndarray, t_end: float =
         success=(status == "finished"), t_event=t_event, rhs_evaluations=nfev,
         wall_time_s=time.perf_counter() - wall0, segments=seg_log,
         q_names=model.q_names, v_names=model.v_names, tau_names=model.tau_names,
-        meta={"params": model.params.name, **(meta or {}), "params_set": _jsonable(model.params.to_dict())},
+        meta={"params": model.params.name, **(meta or {}), "params_set": to_jsonable(model.params.to_dict())},
     )
-
-
-def _jsonable(d):
-    """Tuples -> lists, recursively (JSON round trip of a parameter dict)."""
-    if isinstance(d, dict):
-        return {k: _jsonable(v) for k, v in d.items()}
-    if isinstance(d, (tuple, list)):
-        return [_jsonable(v) for v in d]
-    return d
 
 
 def _collect(model: BicycleModel, ts, ys, laws) -> dict:

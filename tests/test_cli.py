@@ -109,3 +109,39 @@ def test_ctrl_c_stops_and_saves(tmp_path):
     assert d["status"] == "interrupted", err
     r = SimulationResult.load(f)
     assert r.status == "interrupted" and 0 < r.t[-1] < 100000
+
+
+#: Run in a fresh interpreter: which of the sweep's heavy dependencies a command has imported.
+_IMPORT_PROBE = """
+import contextlib, io, json, sys
+from bike_pin.cli import build_parser, main
+parser = build_parser()
+for argv in (["simulate", "free"], ["optimize", "propulsion", "--nodes", "20"], ["optimize-docs"], ["linearize"]):
+    parser.parse_args(argv)
+with contextlib.redirect_stdout(io.StringIO()):
+    codes = [main(["--help"]), main(["sweep", "--help"]), main(["linearize", "--json"])]
+loaded = {m: m in sys.modules for m in ("dask", "distributed")}
+import bike_pin.studies
+bike_pin.studies.SweepError  # a re-export of the sweep: now it is imported
+print(json.dumps({"codes": codes, "before": loaded, "after": "distributed" in sys.modules}))
+"""
+
+
+def test_cli_without_a_sweep_does_not_import_dask():
+    r = subprocess.run([sys.executable, "-c", _IMPORT_PROBE], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout.splitlines()[-1])
+    assert d["codes"] == [0, 0, 0]
+    assert d["before"] == {"dask": False, "distributed": False}
+    assert d["after"] is True  # the probe sees the import when it happens
+
+
+def test_studies_reexports_are_the_sweeps_names_whatever_is_imported_first():
+    code = ("import bike_pin.studies.sweep as mod_or_fn, sys\n"
+            "import bike_pin, bike_pin.studies as st\n"
+            "m = sys.modules['bike_pin.studies.sweep']\n"
+            "print(st.sweep is m.sweep is bike_pin.sweep is mod_or_fn, st.load_table is m.load_table,\n"
+            "      set(st.__all__) <= set(dir(st)), hasattr(st, 'nope'))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["True", "True", "True", "False"]

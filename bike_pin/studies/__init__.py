@@ -2,7 +2,44 @@
 
 Each study lives in its own module and consumes the layers below it (model, dynamics,
 controllers, scenarios); nothing below imports a study.  Re-exports only (the sweep's;
-the optimizer is :mod:`bike_pin.studies.optimize`).
+the optimizer is :mod:`bike_pin.studies.optimize`), made on first use (PEP 562): the
+sweep imports Dask, which every other command (and ``bike-pin --help``) does without.
 """
-from .sweep import (ModelCache, SweepError, SweepStore, latin_hypercube, load_table, parse_grid, parse_ranges,
-                    scenario_options, sweep)
+import importlib
+import sys
+import types
+
+#: The sweep's names re-exported here (``bike_pin.studies.sweep`` is the function, as ``bike_pin.sweep``).
+__all__ = ["ModelCache", "SweepError", "SweepStore", "latin_hypercube", "load_table", "parse_grid", "parse_ranges",
+           "scenario_options", "sweep"]
+
+
+def __getattr__(name):
+    if name in __all__:
+        module = importlib.import_module(".sweep", __name__)
+        value = getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """Keeps the name ``sweep`` of this package the function when the submodule of that name is imported.
+
+    Importing ``bike_pin.studies.sweep`` binds the submodule to the package's attribute
+    ``sweep``; the eager re-export used to bind it back to the function right after, and
+    this does the same lazily (``import bike_pin.studies.sweep`` then ``bike_pin.sweep(...)``).
+    The submodule itself stays in ``sys.modules``.
+    """
+
+    def __setattr__(self, name, value):
+        if name == "sweep" and isinstance(value, types.ModuleType):
+            value = value.sweep
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

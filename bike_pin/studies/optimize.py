@@ -56,6 +56,7 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
+from ..jsonable import to_jsonable
 from ..kinematics import DEPENDENT_CONFIG
 from ..model import BicycleModel, ModelError, build_model
 
@@ -1117,23 +1118,9 @@ class OptimalGait:
         if self.sinusoid_run is not None:
             paths["sinusoid_run"] = str(d / "sinusoid_run.npz")
             self.sinusoid_run.save(paths["sinusoid_run"])
-        text = json.dumps(_jsonable(self.summary()), indent=2)
+        text = json.dumps(to_jsonable(self.summary(), nonfinite="none"), indent=2)
         atomic_write(paths["summary"], lambda f: f.write(text.encode()))
         return paths
-
-
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {k: _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (np.floating, np.integer)):
-        o = o.item()
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    return o
 
 
 def optimize_propulsion(params="seed", settings: Optional[OptimizeSettings] = None, *, gait: Optional[dict] = None,

@@ -14,6 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..jsonable import to_jsonable
+from ..ranges import MAX_ITER_RANGE, NODES_RANGE, WORKERS_MAX, finite_float, in_range, number
+
 #: Keys of the ``--json`` summary that the CLI promises (issue 12), in order.
 JSON_KEYS = ("solver_status", "iterations", "wall_s", "optimal_speed", "simulated_speed", "tracking_error_max",
              "peak_tau_delta", "peak_tau_rho", "best_sinusoid_speed")
@@ -23,22 +26,36 @@ JSON_KEYS = ("solver_status", "iterations", "wall_s", "optimal_speed", "simulate
 PERSON_LIMITS = (50.0, 150.0)
 
 
-def add_arguments(sp, params_arg, float_type) -> None:
+def add_arguments(sp, params_arg) -> None:
+    """The arguments of ``bike-pin optimize``; ``params_arg(sp)`` adds the CLI's ``--params`` group.
+
+    Every numeric option is checked at parsing (:func:`bike_pin.ranges.number`); the warm-start
+    gait's amplitude and frequency take the propulsion scenario's ranges.
+    """
+    from ..scenarios import OPTIONS
+
+    gait = {o.name: o for o in OPTIONS if o.name in ("amplitude", "frequency")}
+    iters = f"{MAX_ITER_RANGE[0]} to {MAX_ITER_RANGE[1]}"
     sp.add_argument("scenario", choices=["propulsion"], help="the scenario whose initial state starts the gait")
     params_arg(sp)
-    sp.add_argument("--duration", type=float_type, default=12.0, help="horizon T [s] (default %(default)s)")
-    sp.add_argument("--max-steer-torque", type=float_type, default=math.inf, help="|tau_delta| bound [N m]")
-    sp.add_argument("--max-lean-torque", type=float_type, default=math.inf, help="|tau_rho| bound [N m]")
-    sp.add_argument("--nodes", type=int, default=300, help="collocation intervals (default %(default)s)")
-    sp.add_argument("--amplitude", type=float_type, default=None, help="warm-start sinusoid amplitude [rad]")
-    sp.add_argument("--frequency", type=float_type, default=None, help="warm-start sinusoid frequency [Hz]")
+    sp.add_argument("--duration", type=finite_float, default=12.0, help="horizon T [s] (default %(default)s)")
+    sp.add_argument("--max-steer-torque", type=finite_float, default=math.inf, help="|tau_delta| bound [N m]")
+    sp.add_argument("--max-lean-torque", type=finite_float, default=math.inf, help="|tau_rho| bound [N m]")
+    sp.add_argument("--nodes", type=number(*NODES_RANGE, integer=True), default=300,
+                    help=f"collocation intervals (default %(default)s); valid: {NODES_RANGE[0]} to {NODES_RANGE[1]}")
+    for name, what in (("amplitude", "warm-start sinusoid amplitude [rad]"),
+                       ("frequency", "warm-start sinusoid frequency [Hz]")):
+        o = gait[name]
+        sp.add_argument(o.flag, type=in_range(o.range), default=None, help=f"{what}; valid: {o.range_text()}")
     sp.add_argument("--seed-gait", action="store_true",
                     help="warm-start from and compare with the seed's sinusoid instead of the best stabilized "
                          "sinusoid of an amplitude x frequency gait-map sweep (the default unless "
                          "--amplitude/--frequency are given)")
     sweep_arguments(sp)
-    sp.add_argument("--max-iter", type=int, default=1000, help="IPOPT iteration limit")
-    sp.add_argument("--every", type=int, default=10, help="IPOPT iterations per progress line")
+    sp.add_argument("--max-iter", type=number(*MAX_ITER_RANGE, integer=True), default=1000,
+                    help=f"IPOPT iteration limit; valid: {iters}")
+    sp.add_argument("--every", type=number(*MAX_ITER_RANGE, integer=True), default=10,
+                    help=f"IPOPT iterations per progress line; valid: {iters}")
     sp.add_argument("--out", help="directory for the results (optimal_run.npz replayable with `bike-pin view`)")
     sp.add_argument("--plot", help="write a PNG of the optimal gait beside the sinusoid")
     sp.add_argument("--html", help="write a self-contained replay HTML of the simulated optimum")
@@ -52,8 +69,9 @@ def sweep_arguments(sp) -> None:
                     help="sweep directory of the sinusoid comparison, resumed and reused (e.g. the one of "
                          "`bike-pin gait-maps`: its rows of the same problem join the comparison); default: a "
                          "temporary directory")
-    sp.add_argument("--workers", type=int, default=None,
-                    help="Dask workers of the sinusoid sweep (default: one per core; 0: in this process)")
+    sp.add_argument("--workers", type=number(0, WORKERS_MAX, integer=True), default=None,
+                    help="Dask workers of the sinusoid sweep (default: one per core; 0: in this process); "
+                         f"valid: 0 to {WORKERS_MAX}")
 
 
 def _check_workers(workers) -> None:
@@ -97,11 +115,9 @@ def cmd_optimize(args) -> int:
 
         export_html(og.replay, args.html)
         summary["html"] = str(args.html)
-    from .optimize import _jsonable
-
     if args.json:
         head = {k: summary.get(k) for k in JSON_KEYS if k in summary}
-        print(json.dumps(_jsonable({**head, **summary})))
+        print(json.dumps(to_jsonable({**head, **summary}, nonfinite="none")))
     else:
         for k in JSON_KEYS + ("margin_over_sinusoid",):
             if k in summary:

@@ -241,7 +241,7 @@ def resolve_param_sets(params: Iterable, bp_data=None, lean_rider: bool = False)
         set reached by two specs is one set, and a changed set is a new one.
     """
     from ..params import BicycleParams, resolve_params
-    from ..simulate import _jsonable
+    from ..jsonable import to_jsonable as _jsonable
 
     params = list(params)
     is_bp = [isinstance(p, (str, Path)) and str(p).startswith("bicycleparameters:") for p in params]
