@@ -232,6 +232,10 @@ def main() -> int:
 SWEEP_GRID = {"amplitude": [0.35, 0.4, 0.45], "frequency": [0.9, 1.0, 1.1, 1.2], "roll_rate": [-0.1, 0.0, 0.1, 0.2]}
 SWEEP_DURATION = 20.0
 SWEEP_WORKERS = (1, 2)
+#: Interleaved rounds of the sweep benchmark (the median is reported).
+SWEEP_ROUNDS = 3
+#: Back-to-back pairs of the point-slowdown measurement (per mode).
+SWEEP_PAIRS = 12
 
 
 def _warm_worker():
@@ -247,69 +251,151 @@ def _warm_worker():
     return True
 
 
-def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATION, switch_time: float = 12.0) -> dict:
+def _sweep_on(client, grid, duration, switch_time, isolate):
+    """Warm the workers on one short point each, then time ``grid``; (warm-up [s], wall [s], table)."""
+    import tempfile
+
+    from bike_pin.studies import sweep
+
+    w = len(client.scheduler_info()["workers"])
+    t0 = time.perf_counter()
+    client.run(_warm_worker)
+    # one short point per worker: its point process, model cache, critical speed and first-run imports
+    with tempfile.TemporaryDirectory() as d:
+        sweep("propulsion", ["seed"], grid={"amplitude": [0.2 + 0.01 * i for i in range(2 * w)]},
+              fixed={"duration": 1.0, "switch_time": 0.5}, out=d, client=client, isolate=isolate)
+    warm = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        table = sweep("propulsion", ["seed"], grid=grid, fixed={"duration": duration, "switch_time": switch_time},
+                      out=d, client=client, isolate=isolate)
+        wall = time.perf_counter() - t0
+    if table.attrs["summary"]["computed"] != len(table):
+        raise RuntimeError(f"sweep benchmark: {table.attrs['summary']}")
+    return warm, wall, table
+
+
+def _paired_point_times(client, points, isolate: bool) -> list:
+    """Each point run in this process, then at once alone on the 1-worker ``client``: the ratios of the
+    points' own times (``wall_s`` of their rows: the same :func:`run_point`, model cached on both sides)."""
+    import tempfile
+
+    from bike_pin.studies import sweep
+    from bike_pin.studies.sweep import ModelCache, make_points, resolve_param_sets, run_point
+
+    cache = ModelCache()
+    psets = resolve_param_sets(["seed"])
+    ratios = []
+    for settings in points:
+        local = run_point(make_points("propulsion", psets, [settings])[0], cache)["wall_s"]
+        with tempfile.TemporaryDirectory() as d:
+            row = sweep("propulsion", ["seed"], grid={k: [v] for k, v in settings.items()}, out=d, client=client,
+                        isolate=isolate).iloc[0]
+        ratios.append(row["wall_s"] / local)
+    return ratios
+
+
+def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATION, switch_time: float = 12.0,
+                rounds: int = SWEEP_ROUNDS, pairs: int = SWEEP_PAIRS) -> dict:
     """The Dask sweep against the same points run one after another in one process.
 
     ``overhead_per_point_s`` is ``(wall * workers - serial) / points`` [s]: the
-    engine's cost per point (scheduling, transfer, the worker model cache,
-    Parquet writes, compaction) beyond the work itself, where ``serial`` is the
-    sum of the plain scenario runs in this process and ``wall`` the sweep on a
-    started cluster; ``overhead_fraction`` is its ratio to the work per point.
-    The one-time costs, starting the LocalCluster and importing the package
-    on each worker, are reported apart (``cluster_start_s``, ``worker_warmup_s``)
-    and included in ``cold_wall_s``, what the CLI takes from nothing.
+    engine's cost per point (scheduling, transfer, the point processes, the
+    model cache, Parquet writes, compaction, and any slowdown of the runs
+    themselves) beyond the work itself, where ``serial`` is the sum of the plain
+    scenario runs in this process and ``wall`` the sweep on a started cluster;
+    ``overhead_fraction`` is its ratio to the work per point.  The one-time
+    costs, starting the LocalCluster and warming its workers, are reported
+    apart (``cluster_start_s``, ``worker_warmup_s``) and included in
+    ``cold_wall_s``, what the CLI takes from nothing.
+
+    This machine's speed drifts by tens of per cent within a minute, as much as
+    the overhead to be measured, so two drift-free figures go beside it:
+
+    - ``outside_points_fraction``: ``(wall * workers - sum of the rows' wall_s)``
+      over the rows' ``wall_s``, the engine's time outside the runs, both
+      measured in the same sweep;
+    - ``point_slowdown`` (top level, per mode): the median ratio of a point's
+      own time on a 1-worker cluster to the same point's in this process, run
+      back to back (``pairs`` pairs), for the points in a point process
+      (``isolate=True``, the default) and in the worker's task thread
+      (``isolate=False``).
+
+    The serial runs and the sweeps are interleaved in ``rounds`` rounds, each
+    sweep compared with the serial runs of its round; the figures are the
+    medians over the rounds (each round's in ``rounds_detail``).
     """
     import itertools
-    import tempfile
+    import statistics
 
     from bike_pin.model import build_model
     from bike_pin.scenarios import run
-    from bike_pin.studies import sweep
     from bike_pin.studies.sweep import _start_client
 
     grid = grid or SWEEP_GRID
     names = list(grid)
     points = [dict(zip(names, v)) for v in itertools.product(*grid.values())]
     model = build_model("seed")
-    t0 = time.perf_counter()
-    for p in points:
-        run("propulsion", model, duration=duration, switch_time=switch_time, **p)
-    serial = time.perf_counter() - t0
-    out = {"points": len(points), "backend": model.backend, "duration_s": duration, "switch_time_s": switch_time,
-           "serial_s": serial,
-           "work_per_point_s": serial / len(points), "by_workers": {}}
-    for w in workers:
+    per_round = []
+    for r in range(rounds):
         t0 = time.perf_counter()
-        client, cluster = _start_client(w, None)
-        start = time.perf_counter() - t0
-        try:
+        for p in points:
+            run("propulsion", model, duration=duration, switch_time=switch_time, **p)
+        serial = time.perf_counter() - t0
+        this = {"serial_s": serial, "by_workers": {}}
+        for w in workers:
             t0 = time.perf_counter()
-            client.run(_warm_worker)
-            # one short point per worker: the worker's model cache, critical speed and first-run imports
-            with tempfile.TemporaryDirectory() as d:
-                sweep("propulsion", ["seed"], grid={"amplitude": [0.2 + 0.01 * i for i in range(2 * w)]},
-                      fixed={"duration": 1.0, "switch_time": 0.5}, out=d, client=client)
-            warm = time.perf_counter() - t0
-            with tempfile.TemporaryDirectory() as d:
-                t0 = time.perf_counter()
-                table = sweep("propulsion", ["seed"], grid=grid,
-                              fixed={"duration": duration, "switch_time": switch_time}, out=d, client=client)
-                wall = time.perf_counter() - t0
-        finally:
-            client.close()
-            cluster.close()
-        if table.attrs["summary"]["computed"] != len(points):
-            raise RuntimeError(f"sweep benchmark: {table.attrs['summary']}")
-        over = (wall * w - serial) / len(points)
-        out["by_workers"][str(w)] = {"workers": w, "wall_s": wall, "points_per_s": len(points) / wall,
-                                     "cluster_start_s": start, "worker_warmup_s": warm,
-                                     "cold_wall_s": start + warm + wall, "overhead_per_point_s": over,
-                                     "overhead_fraction": over / (serial / len(points)),
-                                     "speedup_vs_serial": serial / wall}
-        print(f"sweep, {w} workers: {wall:.1f} s for {len(points)} points (serial {serial:.1f} s)", file=sys.stderr)
+            client, cluster = _start_client(w, None)
+            start = time.perf_counter() - t0
+            try:
+                warm, wall, table = _sweep_on(client, grid, duration, switch_time, isolate=True)
+            finally:
+                client.close()
+                cluster.close()
+            inside = float(np.sum(table["wall_s"]))  # the points' own time, in the workers
+            over = (wall * w - serial) / len(points)
+            this["by_workers"][str(w)] = {
+                "workers": w, "wall_s": wall, "points_per_s": len(points) / wall, "cluster_start_s": start,
+                "worker_warmup_s": warm, "cold_wall_s": start + warm + wall, "overhead_per_point_s": over,
+                "overhead_fraction": over / (serial / len(points)), "speedup_vs_serial": serial / wall,
+                "point_wall_s": inside / len(points), "outside_points_fraction": (wall * w - inside) / inside}
+            print(f"sweep round {r + 1}/{rounds}, {w} workers: {wall:.2f} s for {len(points)} points (serial "
+                  f"{serial:.2f} s: overhead {100 * this['by_workers'][str(w)]['overhead_fraction']:.1f} %; outside "
+                  f"the points {100 * this['by_workers'][str(w)]['outside_points_fraction']:.1f} %)", file=sys.stderr)
+        per_round.append(this)
+
+    def med(get):
+        return statistics.median(get(x) for x in per_round)
+
+    serial = med(lambda x: x["serial_s"])
+    out = {"points": len(points), "backend": model.backend, "duration_s": duration, "switch_time_s": switch_time,
+           "rounds": len(per_round), "serial_s": serial, "work_per_point_s": serial / len(points),
+           "serial_spread": max(x["serial_s"] for x in per_round) / min(x["serial_s"] for x in per_round) - 1,
+           "by_workers": {}}
+    for w in workers:
+        keys = per_round[0]["by_workers"][str(w)]
+        out["by_workers"][str(w)] = {k: med(lambda x, k=k, w=w: x["by_workers"][str(w)][k]) for k in keys}
+        out["by_workers"][str(w)]["workers"] = w
+    # the runs' own slowdown in a worker, point process against task thread, each pair back to back
+    client, cluster = _start_client(1, None)
+    try:
+        out["point_slowdown"] = {}
+        for mode, isolate in (("point_process", True), ("worker_thread", False)):
+            _sweep_on(client, {"amplitude": [0.3]}, 1.0, 0.5, isolate=isolate)
+            ratios = _paired_point_times(client, [{**p, "duration": duration, "switch_time": switch_time}
+                                                  for p in points[:pairs]], isolate)
+            out["point_slowdown"][mode] = {"median": statistics.median(ratios) - 1, "pairs": len(ratios),
+                                           "ratios": ratios}
+            print(f"point slowdown, {mode}: {100 * out['point_slowdown'][mode]['median']:.1f} % "
+                  f"(median of {len(ratios)} pairs)", file=sys.stderr)
+    finally:
+        client.close()
+        cluster.close()
+    out["rounds_detail"] = per_round
     top = out["by_workers"][str(max(workers))]
     out.update(workers=top["workers"], wall_s=top["wall_s"], points_per_s=top["points_per_s"],
-               overhead_per_point_s=top["overhead_per_point_s"], overhead_fraction=top["overhead_fraction"])
+               overhead_per_point_s=top["overhead_per_point_s"], overhead_fraction=top["overhead_fraction"],
+               outside_points_fraction=top["outside_points_fraction"])
     return out
 
 
@@ -436,10 +522,14 @@ def readme_table(res: dict) -> str:
                       "| points/s | engine overhead per point [s] | overhead / work per point | cluster start + "
                       "worker warm-up [s] |", "|---|---|---|---|---|---|",
                   f"| one process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} | — | — | — |"]
-        for w in sw["by_workers"].values():
-            lines.append(f"| {w['workers']} worker(s) | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
-                         f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % | "
-                         f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
+        modes = [("by_workers", ""), ("in_worker_thread", ", points in the worker thread")]
+        for mode, how in modes:
+            for w in sw.get(mode, {}).values():
+                lines.append(f"| {w['workers']} worker(s){how} | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
+                             f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % | "
+                             f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
+        if "rounds" in sw:
+            lines.append(f"\nMedians of {sw['rounds']} interleaved rounds (`python benchmarks/run.py --sweep`).")
     op = res.get("optimize")
     if op:
         sb = op.get("best_sinusoid_speed")

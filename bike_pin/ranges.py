@@ -118,6 +118,6 @@ MAX_ITER_RANGE = (1, 100_000)
 RESOLUTION_RANGE = (2, 200)
 #: Seeds of Latin-hypercube samples (NumPy's ``default_rng`` takes non-negative integers).
 SEED_RANGE = (0, 2 ** 32 - 1)
-#: Largest number of points of one sweep: the value of :data:`bike_pin.studies.sweep.MAX_POINTS`
-#: (a test keeps them equal), here for ``sweep --samples`` without importing Dask.
+#: Largest number of points of one sweep (:data:`bike_pin.studies.sweep.MAX_POINTS`), here for
+#: ``sweep --samples`` without importing Dask.
 SWEEP_MAX_POINTS = 1_000_000

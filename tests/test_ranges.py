@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from bike_pin.ranges import SWEEP_MAX_POINTS, Range, in_range, number
+from bike_pin.ranges import Range, in_range, number
 
 
 @pytest.mark.parametrize("rng, inside, outside, text", [
@@ -52,9 +52,3 @@ def test_number_parses_integers_and_finite_floats_with_one_line_errors():
         with pytest.raises(argparse.ArgumentTypeError) as exc:
             f(text)
         assert str(exc.value) == msg
-
-
-def test_sweep_points_bound_is_the_sweeps_own():
-    from bike_pin.studies.sweep import MAX_POINTS
-
-    assert SWEEP_MAX_POINTS == MAX_POINTS

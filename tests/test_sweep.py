@@ -147,12 +147,79 @@ def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
                      on_result=on_result)
     s = table.attrs["summary"]
     assert killed and s["points"] == 8 and s["lost"] == 0 and s["computed"] == 8
+    # the victim's point process, computing when its worker died, did not stay behind as an orphan
+    import psutil
+    from bike_pin.studies.point_process import WATCH_INTERVAL
+
+    time.sleep(3 * WATCH_INTERVAL)
+    orphans = [p for p in psutil.process_iter(["cmdline"])
+               if "bike_pin.studies.point_process" in " ".join(p.info["cmdline"] or [])
+               and p.ppid() not in pids and p.status() != psutil.STATUS_ZOMBIE]
+    assert not orphans
     assert not set(table["status"]) & {"lost", "error"}  # every point ran to its physical end
     stored = load_table(tmp_path)
     assert set(seen) == set(stored["key"]) == set(table["key"])
     # the killed process finished nothing after the kill; its point was run again elsewhere
     ran_by = table["worker"].str.rsplit(":", n=1).str[1].astype(int)
     assert (ran_by == killed[0]).sum() <= 1
+
+
+def test_points_run_in_a_point_process_of_each_worker_with_the_same_rows(cluster, tmp_path):
+    import psutil
+
+    grid = {"amplitude": [0.3, 0.4], "frequency": [1.0]}
+    iso = bp.sweep("propulsion", ["seed"], grid=grid, fixed=SHORT, out=tmp_path / "iso", client=cluster)
+    children = cluster.run(lambda: [" ".join(c.cmdline()) for c in psutil.Process().children()])
+    with_child = [a for a, cmds in children.items() if any("bike_pin.studies.point_process" in c for c in cmds)]
+    ran_on = set(iso["worker"])
+    pids = cluster.run(os.getpid)
+    assert {f"{os.uname().nodename}:{pids[a]}" for a in with_child} == ran_on  # rows name the worker, not the child
+    # the models were built in the point processes, once per worker, and counted by the worker's plugin
+    builds = cluster.run(lambda dask_worker: dask_worker.plugins[PLUGIN_NAME].builds)
+    assert sorted(builds[a] for a in with_child) == [1] * len(ran_on)
+
+    def point_processes():
+        return cluster.run(lambda: sorted(c.pid for c in psutil.Process().children()
+                                          if "bike_pin.studies.point_process" in " ".join(c.cmdline())))
+
+    # the next sweep on this client adopts them, with their models: nothing is started or built again
+    before = point_processes()
+    bp.sweep("propulsion", ["seed"], grid={"amplitude": [0.35, 0.45]}, fixed=SHORT, out=tmp_path / "iso2",
+             client=cluster)
+    after = point_processes()
+    builds = cluster.run(lambda dask_worker: dask_worker.plugins[PLUGIN_NAME].builds)
+    assert with_child and all(after[a] == before[a] and builds[a] == 0 for a in with_child)
+    thread = bp.sweep("propulsion", ["seed"], grid=grid, fixed=SHORT, out=tmp_path / "thread", client=cluster,
+                      isolate=False)
+    assert not any(point_processes().values())  # a sweep in the worker threads ends them
+    assert list(thread["key"]) == list(iso["key"])
+    for col in ("final_speed", "speed_at_switch", "max_abs_phi_r", "peak_tau_rho", "work_inputs"):
+        np.testing.assert_array_equal(thread[col].to_numpy(), iso[col].to_numpy())
+
+
+def test_a_point_process_that_dies_gives_an_error_row_and_is_replaced():
+    import threading
+
+    from bike_pin.studies.sweep import ModelCache
+
+    cache = ModelCache(isolate=True)
+    # a run of seconds (the numpy backend), to be killed in the middle
+    point, = make_points("propulsion", resolve_param_sets(["seed"]), [{"duration": 60.0, "switch_time": 12.0}],
+                         backend="numpy")
+    try:
+        first = cache.run(make_points("propulsion", resolve_param_sets(["seed"]), [SHORT])[0])
+        assert first["status"] == "finished" and cache.builds == 1
+        proc, = cache._idle
+        threading.Timer(1.0, proc.proc.kill).start()
+        row = cache.run(point)
+        assert row["status"] == "error" and "point process died (signal 9)" in row["message"]
+        assert row["key"] == point.key and not cache._idle  # the dead process is not reused
+        again = cache.run(make_points("propulsion", resolve_param_sets(["seed"]), [SHORT])[0])
+        assert again["final_speed"] == first["final_speed"]  # a new point process took over
+        assert cache._idle[0].proc.pid != proc.proc.pid
+    finally:
+        cache.close()
+    assert proc.proc.poll() is not None and not cache._idle
 
 
 def test_sigint_of_the_cli_keeps_finished_points_and_rerun_resumes(tmp_path):

@@ -4,9 +4,11 @@ A sweep is the product of parameter sets and settings (a grid, or seeded
 Latin-hypercube samples); each point is one scenario run.  Points run on a
 Dask cluster: by default a :class:`distributed.LocalCluster` with one
 single-threaded worker process per core, or an existing cluster given by
-its scheduler address.  Each worker builds the model of a parameter set
-once (:class:`ModelCache`, a worker plugin) and reuses it for every point
-of that set.
+its scheduler address.  Each worker hands its points to a point process,
+a plain child process away from the worker's event loop
+(:mod:`bike_pin.studies.point_process`), which builds the model of a
+parameter set once (:class:`ModelCache`, a worker plugin) and reuses it for
+every point of that set.
 
 Nothing finished is lost: as points complete (``as_completed``) the client
 writes each row as its own small Parquet file, atomically, into the dataset
@@ -26,6 +28,7 @@ import logging
 import math
 import os
 import sys
+import threading
 import time
 import uuid
 from dataclasses import dataclass
@@ -36,6 +39,7 @@ import numpy as np
 from distributed import WorkerPlugin
 
 from ..model import ModelError
+from ..ranges import SWEEP_MAX_POINTS
 
 #: Name of the worker plugin that holds each worker's models.
 PLUGIN_NAME = "bike_pin-model-cache"
@@ -48,7 +52,7 @@ END_WINDOW = 2.0
 #: Steady at the end: spread of the forward speed below this fraction of it.
 STEADY_RTOL = 1e-3
 #: Largest number of points of one sweep (a typo in a STEP should not launch a million runs).
-MAX_POINTS = 1_000_000
+MAX_POINTS = SWEEP_MAX_POINTS
 
 
 class SweepError(ModelError):
@@ -277,11 +281,14 @@ IMPORT_DECIMALS = 12
 def _canonical(obj):
     """``obj`` with every float rounded to :data:`IMPORT_DECIMALS` decimal places (and -0.0 made 0.0).
 
-    bicycleparameters' yeadon sums carry round-off that differs between two
-    imports in one process (the first differs from the later ones in the last
-    digits, and in off-diagonal zeros of order 1e-17), which would give the same
-    bicycle two keys: an imported set is rounded far below any measurement
-    (1e-12 kg, m, kg m^2) before it is hashed and sent to the workers.
+    An imported set is rounded far below any measurement (1e-12 kg, m, kg m^2)
+    before it is hashed and sent to the workers, so that round-off of the
+    import's sums (another library version, another platform's libm) does not
+    give the same bicycle a new key and recompute a finished sweep.  It was
+    added for a last-digit difference between two imports in one process,
+    since fixed at its source (yeadon's shared density tables, see
+    :func:`bike_pin.params.bicycleparameters.import_bicycle`); it stays because
+    dropping it would change the keys of every stored point of an imported set.
     """
     if isinstance(obj, float):
         return round(obj, IMPORT_DECIMALS) + 0.0
@@ -353,30 +360,149 @@ def grid_variations(grid: Mapping[str, list]) -> List[dict]:
 
 # ---------------------------------------------------------------------------
 # the work of one point (runs on a worker)
+class PointProcessDied(RuntimeError):
+    """The point process of a worker ended while it ran a point (see :mod:`bike_pin.studies.point_process`)."""
+
+
+class _PointProcess:
+    """A child process of a worker that runs points (:mod:`bike_pin.studies.point_process`)."""
+
+    def __init__(self):
+        import subprocess
+
+        env = dict(os.environ)
+        # the child imports this very bike_pin, however the worker found it
+        root = str(Path(__file__).resolve().parents[2])
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+        self.proc = subprocess.Popen([sys.executable, "-m", "bike_pin.studies.point_process"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+        self.builds = 0
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def run(self, point: "Point") -> dict:
+        import pickle
+
+        pickle.dump(point, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+        self.proc.stdin.flush()
+        try:
+            status, payload, self.builds = pickle.load(self.proc.stdout)
+        except EOFError:
+            code = self.proc.wait()
+            how = f"signal {-code}" if code < 0 else f"exit status {code}"
+            raise PointProcessDied(f"the point process died ({how}) running this point") from None
+        if status == "error":
+            raise payload
+        return payload
+
+    def close(self, timeout: float = 5.0) -> None:
+        import subprocess
+
+        try:
+            self.proc.stdin.close()  # the child ends at the end of its input
+            self.proc.wait(timeout)
+        except (OSError, subprocess.TimeoutExpired):
+            self.proc.kill()
+            self.proc.wait()
+        finally:
+            self.proc.stdout.close()
+
+
 class ModelCache(WorkerPlugin):
-    """Worker plugin: the models of a worker, one per parameter set, built on first use.
+    """Worker plugin: runs a worker's points, building each parameter set's model once.
 
     Registered with :meth:`distributed.Client.register_plugin`; workers that
     join later or are restarted after a crash get their own.  A model is
     immutable, so every point of a parameter set on this worker shares it
     (and with it any one-time build of its backend).
+
+    Parameters
+    ----------
+    isolate : bool
+        Run the points in a point process, a plain child process of the
+        worker (one per worker thread, started on first use, kept for the
+        worker's life; :mod:`bike_pin.studies.point_process`), rather than in
+        the worker's task thread beside its event loop, where the same Python
+        code ran 20-30 % slower.  The models are then built and cached in the
+        point process.  Default False (a cache used in this process); the
+        sweep's workers get ``isolate=True`` unless told otherwise.
+
+    Attributes
+    ----------
+    builds : int
+        Models built for this worker so far (in its point processes when ``isolate``).
     """
 
     name = PLUGIN_NAME
 
-    def __init__(self):
+    def __init__(self, isolate: bool = False):
+        self.isolate = bool(isolate)
+        self._reset()
+
+    def _reset(self):
         self.models: Dict[str, object] = {}
         self.critical: Dict[str, Optional[float]] = {}
         self.builds = 0
+        self._idle: List[_PointProcess] = []
+        self._lock = threading.Lock()
+
+    def __getstate__(self):  # sent to the workers: the setting, not this process's models and children
+        return {"isolate": self.isolate}
+
+    def __setstate__(self, state):
+        self.__init__(**state)
 
     def setup(self, worker=None):  # distributed.WorkerPlugin protocol
-        self.models = {}
-        self.critical = {}
-        self.builds = 0
+        self._reset()
+        parked = _unpark()
+        if self.isolate:  # the point processes of the plugin this one replaces, their models built
+            self._idle.extend(parked)
+        else:
+            for proc in parked:
+                proc.close()
 
     def teardown(self, worker=None):
+        """Park the idle point processes for a plugin registered next in this worker (every sweep registers
+        its own), which adopts them; they end with the worker."""
+        with self._lock:
+            idle, self._idle = self._idle, []
+        _park(idle)
         self.models = {}
         self.critical = {}
+
+    def close(self) -> None:
+        """End the idle point processes (a cache used outside a worker)."""
+        with self._lock:
+            idle, self._idle = self._idle, []
+        for proc in idle:
+            proc.close()
+
+    def run(self, point: "Point") -> dict:
+        """The row of ``point``, run in a point process (``isolate``) or in this thread (:func:`run_point`)."""
+        if not self.isolate:
+            return run_point(point, self)
+        with self._lock:
+            while self._idle and not self._idle[-1].alive():
+                self._idle.pop().close()
+            proc = self._idle.pop() if self._idle else _PointProcess()
+        before = proc.builds
+        try:
+            row = proc.run(point)
+        except PointProcessDied as exc:
+            proc.close()
+            return _row(point, {"status": "error", "message": str(exc)})
+        except BaseException:
+            self._release(proc, before)
+            raise
+        self._release(proc, before)
+        row["worker"] = _worker_name()  # the worker's, as in a run in its thread
+        return row
+
+    def _release(self, proc: _PointProcess, before: int) -> None:
+        with self._lock:
+            self.builds += proc.builds - before
+            self._idle.append(proc)
 
     def critical_speed(self, pset: ParamSet) -> Optional[float]:
         """Critical speed of the io-phi-rho loop [m/s] (None without a rider or a crossing), once per set."""
@@ -404,17 +530,54 @@ class ModelCache(WorkerPlugin):
         return m
 
 
+#: Point processes of this worker between two sweeps (a plugin's teardown parks them, the next one's setup
+#: adopts them), ended at its exit: by :func:`_close_parked`, or by their own watch of their parent.
+_PARKED: List[_PointProcess] = []
+_PARKED_LOCK = threading.Lock()
+
+
+def _park(procs) -> None:
+    import atexit
+
+    with _PARKED_LOCK:
+        if not _PARKED and procs:
+            atexit.register(_close_parked)
+        _PARKED.extend(p for p in procs if p.alive())
+
+
+def _unpark() -> List[_PointProcess]:
+    with _PARKED_LOCK:
+        procs = [p for p in _PARKED if p.alive()]
+        _PARKED.clear()
+    return procs
+
+
+def _close_parked() -> None:
+    for proc in _unpark():
+        proc.close()
+
+
 def _worker_cache() -> ModelCache:
     from distributed import get_worker
 
     return get_worker().plugins[PLUGIN_NAME]
 
 
+def _worker_name() -> str:
+    return f"{os.uname().nodename}:{os.getpid()}"
+
+
+def _run_on_worker(point: "Point") -> dict:
+    """The task of one point: its row, by the worker's :class:`ModelCache`."""
+    return _worker_cache().run(point)
+
+
 def run_point(point: Point, cache: Optional[ModelCache] = None) -> dict:
     """Run one point; its table row.
 
-    A scenario that rejects the settings (a ``ValueError``) gives a row with
-    status ``"error"``; an interrupted run raises :class:`PointInterrupted`.
+    ``cache`` holds the models to use (default: a new one).  A scenario that
+    rejects the settings (a ``ValueError``) gives a row with status
+    ``"error"``; an interrupted run raises :class:`PointInterrupted`.
     """
     import warnings
 
@@ -422,7 +585,7 @@ def run_point(point: Point, cache: Optional[ModelCache] = None) -> dict:
     from ..params import InertiaWarning
 
     warnings.simplefilter("ignore", InertiaWarning)
-    cache = cache if cache is not None else _worker_cache()
+    cache = cache if cache is not None else ModelCache()
     wall0 = time.perf_counter()
     try:
         model = cache.model(point.pset, point.backend)
@@ -509,7 +672,7 @@ def _row(point: Point, outcome: dict) -> dict:
     defaults = {str: "", float: math.nan, bool: False, int: -1}
     for c, typ in RESULT_COLUMNS.items():
         row[c] = outcome.get(c, defaults[typ])
-    row["worker"] = f"{os.uname().nodename}:{os.getpid()}"
+    row["worker"] = _worker_name()
     return row
 
 
@@ -542,14 +705,13 @@ class SweepStore:
         df = pd.concat(frames, ignore_index=True)
         return df.drop_duplicates("key", keep="last").reset_index(drop=True)
 
-    def _write(self, df, name: str) -> Path:
-        import pyarrow as pa
+    def _write(self, table, name: str) -> Path:
         import pyarrow.parquet as pq
 
         path = self.dir / name
         tmp = self.dir / f".tmp-{uuid.uuid4().hex}-{name}"
         try:
-            pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp)
+            pq.write_table(table, tmp)
             with open(tmp, "rb") as f:
                 os.fsync(f.fileno())
             os.replace(tmp, path)
@@ -560,17 +722,20 @@ class SweepStore:
 
     def add(self, row: dict) -> Path:
         """Persist one finished point (atomically: a crash leaves the file whole or absent)."""
-        import pandas as pd
+        import pyarrow as pa
 
-        return self._write(pd.DataFrame([row]), f"pt-{row['key']}.parquet")
+        # straight to Arrow: a one-row DataFrame costs 3-4 times as much, once per point in the client
+        return self._write(pa.Table.from_pylist([row]), f"pt-{row['key']}.parquet")
 
     def compact(self) -> Optional[Path]:
         """Merge every file into one, then remove the merged ones."""
         files = self.files()
         if len(files) <= 1:
             return files[0] if files else None
+        import pyarrow as pa
+
         df = self.load()
-        path = self._write(df, f"part-{uuid.uuid4().hex[:12]}.parquet")
+        path = self._write(pa.Table.from_pandas(df, preserve_index=False), f"part-{uuid.uuid4().hex[:12]}.parquet")
         for f in files:
             if f != path:
                 try:
@@ -620,7 +785,7 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
           ranges: Optional[Mapping[str, Tuple[float, float]]] = None, fixed: Optional[Mapping] = None,
           out=None, workers: Optional[int] = None, scheduler: Optional[str] = None, client=None,
           progress: bool = False, on_result: Optional[Callable[[dict], None]] = None,
-          backend: Optional[str] = None, bp_data=None, lean_rider: bool = False):
+          backend: Optional[str] = None, bp_data=None, lean_rider: bool = False, isolate: bool = True):
     """Run ``scenario`` over parameter sets and settings; the table of every point.
 
     Parameters
@@ -659,6 +824,10 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
     bp_data, lean_rider : optional
         For the ``bicycleparameters:`` specs of ``params``: their data
         directory and the leaning-rider split (:func:`resolve_param_sets`).
+    isolate : bool
+        Each worker runs its points in a point process, a plain child process
+        (:class:`ModelCache`), instead of in its task thread beside its event
+        loop; the rows are the same (the benchmark compares both).
 
     Returns
     -------
@@ -736,8 +905,8 @@ def sweep(scenario: str, params: Optional[Sequence] = None, *, grid: Optional[Ma
             if client is None:
                 client, cluster = _start_client(workers, scheduler)
                 own = (client, cluster)
-            client.register_plugin(ModelCache(), name=PLUGIN_NAME)
-            futs = {client.submit(run_point, p, key=f"bike_pin-point-{p.key}", pure=False): p for p in todo}
+            client.register_plugin(ModelCache(isolate=isolate), name=PLUGIN_NAME)
+            futs = {client.submit(_run_on_worker, p, key=f"bike_pin-point-{p.key}", pure=False): p for p in todo}
             for fut in as_completed(futs):
                 p = futs[fut]
                 try:

@@ -1,0 +1,80 @@
+"""The point process of a sweep worker: a plain Python process that runs points, one at a time.
+
+A Dask worker runs its tasks in a thread beside its event loop (heartbeats,
+monitors, the comms), and the points' Python code there ran 20-30 % slower
+than the same code alone in a process (``benchmarks/run.py --sweep`` measures
+both).  :class:`bike_pin.studies.sweep.ModelCache` therefore hands each point
+to a child process of the worker started with this module
+(``python -m bike_pin.studies.point_process``): the worker's task thread waits
+on a pipe, GIL released, while the child runs the point with nothing else in
+it.  One finished point is still one task result, stored by the client as
+before; the child keeps its own model cache, so a worker still builds each
+parameter set's model once.
+
+Protocol: pickled messages on the child's stdin and stdout; the child answers
+every point with ``("ok", row, builds)`` or ``("error", exception, builds)``,
+``builds`` being the number of models it has built.  Anything else the
+point's code writes to stdout goes to stderr.  The child ends when its stdin
+closes, or within :data:`WATCH_INTERVAL` of its parent's death (a killed
+worker leaves no orphan computing on).
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+import threading
+import time
+
+#: How often the point process checks that its worker is alive [s].
+WATCH_INTERVAL = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(WATCH_INTERVAL)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _picklable(exc: BaseException) -> BaseException:
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return exc
+    except Exception:  # noqa: BLE001 - an exception that does not pickle is sent as its text
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+
+
+def serve(inp, out) -> int:
+    """Answer points read from ``inp`` on ``out`` until ``inp`` ends (binary streams); the exit status."""
+    from .sweep import ModelCache, run_point
+
+    cache = ModelCache()
+    while True:
+        try:
+            point = pickle.load(inp)
+        except EOFError:
+            return 0
+        try:
+            msg = ("ok", run_point(point, cache), cache.builds)
+        except BaseException as exc:  # noqa: BLE001 - every failure goes back to the worker, which raises it
+            msg = ("error", _picklable(exc), cache.builds)
+        pickle.dump(msg, out, protocol=pickle.HIGHEST_PROTOCOL)
+        out.flush()
+
+
+def main() -> int:
+    # the protocol owns the original stdout; prints of the point's code go to stderr
+    out = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    # Ctrl-C reaches the whole process group: the client answers it (it stores what finished and shuts the
+    # cluster down, which ends this process); a point running here at that moment ends "interrupted" and is
+    # not stored
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True, name="watch-parent").start()
+    return serve(sys.stdin.buffer, out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
