@@ -11,6 +11,7 @@ entry each and keep the rest of ``results.json``; ``make bench`` keeps the
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import sys
@@ -275,23 +276,60 @@ def _sweep_on(client, grid, duration, switch_time, isolate):
     return warm, wall, table
 
 
-def _paired_point_times(client, points, isolate: bool) -> list:
-    """Each point run in this process, then at once alone on the 1-worker ``client``: the ratios of the
-    points' own times (``wall_s`` of their rows: the same :func:`run_point`, model cached on both sides)."""
+def _points(settings_list):
+    from bike_pin.studies.sweep import make_points, resolve_param_sets
+
+    return make_points("propulsion", resolve_param_sets(["seed"]), settings_list)
+
+
+def _plain_parallel(plains, pts) -> float:
+    """Wall time [s] of the points ``pts`` split over the plain processes ``plains``, run concurrently."""
+    import threading
+
+    def work(proc, mine):
+        for p in mine:
+            proc.run(p)
+
+    n = len(plains)
+    threads = [threading.Thread(target=work, args=(proc, pts[k::n])) for k, proc in enumerate(plains)]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return time.perf_counter() - t0
+
+
+def _dask_defaults_client():
+    """A 1-worker LocalCluster with Dask's own settings (not the sweep's ENGINE_CONFIG); (client, cluster)."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def _paired_point_times(client, plain, points, isolate: bool) -> list:
+    """Each point run in the plain process ``plain``, then at once on the 1-worker ``client`` (its plugin
+    warmed on these points first): the ratios of the points' own times (``wall_s`` of their rows, the
+    same :func:`run_point` with its models cached on both sides)."""
     import tempfile
 
     from bike_pin.studies import sweep
-    from bike_pin.studies.sweep import ModelCache, make_points, resolve_param_sets, run_point
+    from bike_pin.studies.sweep import _run_on_worker
 
-    cache = ModelCache()
-    psets = resolve_param_sets(["seed"])
+    with tempfile.TemporaryDirectory() as d:  # registers the worker's plugin and warms it on these points
+        sweep("propulsion", ["seed"], grid={k: [v] for k, v in points[0].items()}, out=d, client=client,
+              isolate=isolate)
+    pts = _points(points)
+    for p in pts:
+        client.submit(_run_on_worker, p, pure=False).result()
     ratios = []
-    for settings in points:
-        local = run_point(make_points("propulsion", psets, [settings])[0], cache)["wall_s"]
-        with tempfile.TemporaryDirectory() as d:
-            row = sweep("propulsion", ["seed"], grid={k: [v] for k, v in settings.items()}, out=d, client=client,
-                        isolate=isolate).iloc[0]
-        ratios.append(row["wall_s"] / local)
+    for p in pts:
+        local = plain.run(p)["wall_s"]
+        ratios.append(client.submit(_run_on_worker, p, pure=False).result()["wall_s"] / local)
     return ratios
 
 
@@ -299,12 +337,18 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
                 rounds: int = SWEEP_ROUNDS, pairs: int = SWEEP_PAIRS) -> dict:
     """The Dask sweep against the same points run one after another in one process.
 
-    ``overhead_per_point_s`` is ``(wall * workers - serial) / points`` [s]: the
+    ``overhead_per_point_s`` is ``(wall - plain) * workers / points`` [s]: the
     engine's cost per point (scheduling, transfer, the point processes, the
     model cache, Parquet writes, compaction, and any slowdown of the runs
-    themselves) beyond the work itself, where ``serial`` is the sum of the plain
-    scenario runs in this process and ``wall`` the sweep on a started cluster;
-    ``overhead_fraction`` is its ratio to the work per point.  The one-time
+    themselves) beyond the work itself, where ``wall`` is the sweep on a
+    started cluster of ``workers`` workers and ``plain`` the same points
+    (:func:`~bike_pin.studies.sweep.run_point`) split over as many plain
+    processes, started apart (this one runs the client's and the local
+    scheduler's event loops) and run concurrently: on the 2 cores of this
+    virtual machine two plain processes are well short of twice as fast as one
+    (``plain_processes_speedup``), whatever the engine.  ``overhead_fraction`` is ``wall / plain - 1``, the overhead's
+    ratio to the work per point; ``overhead_vs_serial_fraction`` compares with
+    one process (``serial``) instead, hardware scaling included.  The one-time
     costs, starting the LocalCluster and warming its workers, are reported
     apart (``cluster_start_s``, ``worker_warmup_s``) and included in
     ``cold_wall_s``, what the CLI takes from nothing.
@@ -316,8 +360,8 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
       over the rows' ``wall_s``, the engine's time outside the runs, both
       measured in the same sweep;
     - ``point_slowdown`` (top level, per mode): the median ratio of a point's
-      own time on a 1-worker cluster to the same point's in this process, run
-      back to back (``pairs`` pairs), for the points in a point process
+      own time on a 1-worker cluster to the same point's in the plain process,
+      run back to back (``pairs`` pairs), for the points in a point process
       (``isolate=True``, the default) and in the worker's task thread
       (``isolate=False``).
 
@@ -329,21 +373,28 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
     import statistics
 
     from bike_pin.model import build_model
-    from bike_pin.scenarios import run
-    from bike_pin.studies.sweep import _start_client
+    from bike_pin.studies.sweep import _PointProcess, _start_client
 
     grid = grid or SWEEP_GRID
     names = list(grid)
     points = [dict(zip(names, v)) for v in itertools.product(*grid.values())]
     model = build_model("seed")
+    # the baseline, one plain process (no event loop: this one has the client's and the local scheduler's)
+    plains = [_PointProcess() for _ in range(max(workers))]
+    plain = plains[0]
+    pts = _points([{**p, "duration": duration, "switch_time": switch_time} for p in points])
+    for proc in plains:
+        proc.run(pts[0])
     per_round = []
     for r in range(rounds):
         t0 = time.perf_counter()
-        for p in points:
-            run("propulsion", model, duration=duration, switch_time=switch_time, **p)
+        for p in pts:
+            plain.run(p)
         serial = time.perf_counter() - t0
         this = {"serial_s": serial, "by_workers": {}}
         for w in workers:
+            # the same hardware parallelism without the engine: the points split over w plain processes
+            base = serial if w == 1 else _plain_parallel(plains[:w], pts)
             t0 = time.perf_counter()
             client, cluster = _start_client(w, None)
             start = time.perf_counter() - t0
@@ -353,15 +404,18 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
                 client.close()
                 cluster.close()
             inside = float(np.sum(table["wall_s"]))  # the points' own time, in the workers
-            over = (wall * w - serial) / len(points)
+            over = (wall - base) * w / len(points)
             this["by_workers"][str(w)] = {
                 "workers": w, "wall_s": wall, "points_per_s": len(points) / wall, "cluster_start_s": start,
-                "worker_warmup_s": warm, "cold_wall_s": start + warm + wall, "overhead_per_point_s": over,
-                "overhead_fraction": over / (serial / len(points)), "speedup_vs_serial": serial / wall,
+                "worker_warmup_s": warm, "cold_wall_s": start + warm + wall,
+                "plain_processes_wall_s": base, "plain_processes_speedup": serial / base,
+                "overhead_per_point_s": over, "overhead_fraction": wall / base - 1,
+                "overhead_vs_serial_fraction": wall * w / serial - 1, "speedup_vs_serial": serial / wall,
                 "point_wall_s": inside / len(points), "outside_points_fraction": (wall * w - inside) / inside}
-            print(f"sweep round {r + 1}/{rounds}, {w} workers: {wall:.2f} s for {len(points)} points (serial "
-                  f"{serial:.2f} s: overhead {100 * this['by_workers'][str(w)]['overhead_fraction']:.1f} %; outside "
-                  f"the points {100 * this['by_workers'][str(w)]['outside_points_fraction']:.1f} %)", file=sys.stderr)
+            e = this["by_workers"][str(w)]
+            print(f"sweep round {r + 1}/{rounds}, {w} workers: {wall:.2f} s for {len(points)} points ({w} plain "
+                  f"process(es) {base:.2f} s, serial {serial:.2f} s): overhead {100 * e['overhead_fraction']:.1f} %, "
+                  f"outside the points {100 * e['outside_points_fraction']:.1f} %", file=sys.stderr)
         per_round.append(this)
 
     def med(get):
@@ -376,21 +430,26 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
         keys = per_round[0]["by_workers"][str(w)]
         out["by_workers"][str(w)] = {k: med(lambda x, k=k, w=w: x["by_workers"][str(w)][k]) for k in keys}
         out["by_workers"][str(w)]["workers"] = w
-    # the runs' own slowdown in a worker, point process against task thread, each pair back to back
-    client, cluster = _start_client(1, None)
+    # the runs' own slowdown in a worker, point process against task thread, each pair back to back, on the
+    # sweep's local cluster and on one with Dask's default settings (what `dask worker` runs unless told)
+    out["point_slowdown"] = {}
     try:
-        out["point_slowdown"] = {}
-        for mode, isolate in (("point_process", True), ("worker_thread", False)):
-            _sweep_on(client, {"amplitude": [0.3]}, 1.0, 0.5, isolate=isolate)
-            ratios = _paired_point_times(client, [{**p, "duration": duration, "switch_time": switch_time}
-                                                  for p in points[:pairs]], isolate)
-            out["point_slowdown"][mode] = {"median": statistics.median(ratios) - 1, "pairs": len(ratios),
-                                           "ratios": ratios}
-            print(f"point slowdown, {mode}: {100 * out['point_slowdown'][mode]['median']:.1f} % "
-                  f"(median of {len(ratios)} pairs)", file=sys.stderr)
+        for config, start in (("", lambda: _start_client(1, None)), ("_dask_defaults", _dask_defaults_client)):
+            client, cluster = start()
+            try:
+                for mode, isolate in (("point_process", True), ("worker_thread", False)):
+                    ratios = _paired_point_times(client, plain, [{**p, "duration": duration, "switch_time": switch_time}
+                                                                 for p in points[:pairs]], isolate)
+                    out["point_slowdown"][mode + config] = {"median": statistics.median(ratios) - 1,
+                                                            "pairs": len(ratios), "ratios": ratios}
+                    print(f"point slowdown, {mode + config}: {100 * statistics.median(ratios) - 100:.1f} % "
+                          f"(median of {len(ratios)} pairs)", file=sys.stderr)
+            finally:
+                client.close()
+                cluster.close()
     finally:
-        client.close()
-        cluster.close()
+        for proc in plains:
+            proc.close()
     out["rounds_detail"] = per_round
     top = out["by_workers"][str(max(workers))]
     out.update(workers=top["workers"], wall_s=top["wall_s"], points_per_s=top["points_per_s"],
@@ -518,18 +577,31 @@ def readme_table(res: dict) -> str:
     sw = res.get("sweep")
     if sw:
         lines += ["", f"| sweep ({sw['points']} propulsion runs of {sw['duration_s']:g} s, {sw.get('backend', 'numpy')} "
-                      "backend, Dask LocalCluster) | wall [s] "
-                      "| points/s | engine overhead per point [s] | overhead / work per point | cluster start + "
-                      "worker warm-up [s] |", "|---|---|---|---|---|---|",
-                  f"| one process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} | — | — | — |"]
-        modes = [("by_workers", ""), ("in_worker_thread", ", points in the worker thread")]
-        for mode, how in modes:
-            for w in sw.get(mode, {}).values():
-                lines.append(f"| {w['workers']} worker(s){how} | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
-                             f"{w['overhead_per_point_s']:.3f} | {100 * w['overhead_fraction']:.1f} % | "
-                             f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
-        if "rounds" in sw:
-            lines.append(f"\nMedians of {sw['rounds']} interleaved rounds (`python benchmarks/run.py --sweep`).")
+                      "backend, Dask LocalCluster) | wall [s] | points/s | same points in as many plain processes "
+                      "[s] | engine overhead per point [s] | overhead / work per point | engine time outside the "
+                      "points | against one process | cluster start + worker warm-up [s] |",
+                  "|---|---|---|---|---|---|---|---|---|",
+                  f"| one plain process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} "
+                  "| — | — | — | — | — | — |"]
+        for w in sw["by_workers"].values():
+            lines.append(f"| {w['workers']} worker(s) | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
+                         f"{w.get('plain_processes_wall_s', math.nan):.1f} | {w['overhead_per_point_s']:.3f} | "
+                         f"{100 * w['overhead_fraction']:.1f} % | {100 * w.get('outside_points_fraction', math.nan):.1f} % "
+                         f"| {100 * w.get('overhead_vs_serial_fraction', math.nan):+.1f} % | "
+                         f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
+        ps = sw.get("point_slowdown")
+        if ps:
+            lines.append("")
+            lines.append(f"A point's own time on a worker against the same point in a plain process, back to back "
+                         f"(median of {ps['point_process']['pairs']} pairs): "
+                         f"{100 * ps['point_process']['median']:+.1f} % in the worker's point process (the default), "
+                         f"{100 * ps['worker_thread']['median']:+.1f} % in its task thread (`isolate=False`); "
+                         + (f"on a worker with Dask's default settings (`dask worker` unless told): "
+                            f"{100 * ps['point_process_dask_defaults']['median']:+.1f} % and "
+                            f"{100 * ps['worker_thread_dask_defaults']['median']:+.1f} %. "
+                            if "worker_thread_dask_defaults" in ps else "") +
+                         f"Medians of {sw['rounds']} interleaved rounds; the one-process time varied by "
+                         f"{100 * sw['serial_spread']:.0f} % between rounds (`python benchmarks/run.py --sweep`).")
     op = res.get("optimize")
     if op:
         sb = op.get("best_sinusoid_speed")

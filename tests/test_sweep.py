@@ -197,6 +197,21 @@ def test_points_run_in_a_point_process_of_each_worker_with_the_same_rows(cluster
         np.testing.assert_array_equal(thread[col].to_numpy(), iso[col].to_numpy())
 
 
+def test_the_local_cluster_of_a_sweep_runs_with_the_engine_settings():
+    import dask
+
+    from bike_pin.studies.sweep import ENGINE_CONFIG, _start_client
+
+    client, cluster = _start_client(1, None)
+    try:
+        got = client.run(lambda: {k: dask.config.get(k) for k in ENGINE_CONFIG})
+        assert list(got.values()) == [ENGINE_CONFIG]
+        assert ENGINE_CONFIG["distributed.admin.tick.interval"] != dask.config.get("distributed.admin.tick.interval")
+    finally:
+        client.close()
+        cluster.close()
+
+
 def test_a_point_process_that_dies_gives_an_error_row_and_is_replaced():
     import threading
 
@@ -217,6 +232,12 @@ def test_a_point_process_that_dies_gives_an_error_row_and_is_replaced():
         again = cache.run(make_points("propulsion", resolve_param_sets(["seed"]), [SHORT])[0])
         assert again["final_speed"] == first["final_speed"]  # a new point process took over
         assert cache._idle[0].proc.pid != proc.proc.pid
+        # an idle one killed from outside is replaced before it is given a point
+        idle, = cache._idle
+        idle.proc.kill()
+        idle.proc.wait()
+        assert cache.run(make_points("propulsion", resolve_param_sets(["seed"]), [SHORT])[0])["status"] == "finished"
+        assert cache._idle[0] is not idle
     finally:
         cache.close()
     assert proc.proc.poll() is not None and not cache._idle
@@ -313,14 +334,24 @@ def test_existing_cluster_from_dask_scheduler_and_dask_worker(tmp_path):
     procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                "--no-dashboard"], env=_env(), cwd=tmp_path,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)]
+    # the README's environment of the workers: the engine settings of a local sweep
+    tuned = {"DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False", "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "200ms",
+             "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "5s",
+             "DASK_DISTRIBUTED__WORKER__MEMORY__MONITOR_INTERVAL": "1s"}
     try:
         procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", "2", "--nthreads", "1",
-                                       "--no-dashboard"], env=_env(), cwd=tmp_path, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL, start_new_session=True))
+                                       "--no-dashboard"], env={**_env(), **tuned}, cwd=tmp_path,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True))
         from distributed import Client
+
+        from bike_pin.studies.sweep import ENGINE_CONFIG
 
         with Client(addr, timeout=60) as c:
             c.wait_for_workers(2, timeout=120)
+            import dask as dask_config
+
+            configs = c.run(lambda: {k: dask_config.config.get(k) for k in ENGINE_CONFIG})
+            assert list(configs.values()) == [ENGINE_CONFIG] * 2
         r = _cli("sweep", "propulsion", "--grid", "amplitude=0.3:0.4:0.1", "--duration", "3", "--switch-time", "2",
                  "--scheduler", addr, "--out", str(tmp_path / "out"), "--json", timeout=600)
         assert r.returncode == 0, r.stderr

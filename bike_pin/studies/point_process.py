@@ -1,9 +1,10 @@
 """The point process of a sweep worker: a plain Python process that runs points, one at a time.
 
 A Dask worker runs its tasks in a thread beside its event loop (heartbeats,
-monitors, the comms), and the points' Python code there ran 20-30 % slower
-than the same code alone in a process (``benchmarks/run.py --sweep`` measures
-both).  :class:`bike_pin.studies.sweep.ModelCache` therefore hands each point
+monitors, the comms), and the points' Python code there ran 10-20 % slower
+than the same code alone in a process with Dask's default settings, a few per
+cent with :data:`bike_pin.studies.sweep.ENGINE_CONFIG` (``benchmarks/run.py
+--sweep`` measures both).  :class:`bike_pin.studies.sweep.ModelCache` therefore hands each point
 to a child process of the worker started with this module
 (``python -m bike_pin.studies.point_process``): the worker's task thread waits
 on a pipe, GIL released, while the child runs the point with nothing else in

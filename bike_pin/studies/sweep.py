@@ -382,6 +382,7 @@ class _PointProcess:
         return self.proc.poll() is None
 
     def run(self, point: "Point") -> dict:
+        """The row of ``point``; :class:`BrokenPipeError` if the process had ended before it got the point."""
         import pickle
 
         pickle.dump(point, self.proc.stdin, protocol=pickle.HIGHEST_PROTOCOL)
@@ -424,7 +425,8 @@ class ModelCache(WorkerPlugin):
         worker (one per worker thread, started on first use, kept for the
         worker's life; :mod:`bike_pin.studies.point_process`), rather than in
         the worker's task thread beside its event loop, where the same Python
-        code ran 20-30 % slower.  The models are then built and cached in the
+        code ran 10-20 % slower with Dask's default settings (a few per cent
+        with :data:`ENGINE_CONFIG`).  The models are then built and cached in the
         point process.  Default False (a cache used in this process); the
         sweep's workers get ``isolate=True`` unless told otherwise.
 
@@ -488,7 +490,13 @@ class ModelCache(WorkerPlugin):
             proc = self._idle.pop() if self._idle else _PointProcess()
         before = proc.builds
         try:
-            row = proc.run(point)
+            try:
+                row = proc.run(point)
+            except BrokenPipeError:  # ended while idle (killed from outside): the point never started
+                proc.close()
+                proc = _PointProcess()
+                before = 0
+                row = proc.run(point)
         except PointProcessDied as exc:
             proc.close()
             return _row(point, {"status": "error", "message": str(exc)})
@@ -534,14 +542,17 @@ class ModelCache(WorkerPlugin):
 #: adopts them), ended at its exit: by :func:`_close_parked`, or by their own watch of their parent.
 _PARKED: List[_PointProcess] = []
 _PARKED_LOCK = threading.Lock()
+_AT_EXIT = False
 
 
 def _park(procs) -> None:
+    global _AT_EXIT
     import atexit
 
     with _PARKED_LOCK:
-        if not _PARKED and procs:
+        if not _AT_EXIT:
             atexit.register(_close_parked)
+            _AT_EXIT = True
         _PARKED.extend(p for p in procs if p.alive())
 
 
@@ -692,17 +703,20 @@ class SweepStore:
     def load(self):
         """All stored rows (pandas DataFrame), one per key (the newest file wins)."""
         import pandas as pd
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
-        frames = []
+        tables = []
         for f in sorted(self.files(), key=lambda p: p.stat().st_mtime_ns):
             try:
-                frames.append(pq.read_table(f).to_pandas())
+                tables.append(pq.read_table(f))
             except FileNotFoundError:  # compacted away by a concurrent sweep
                 continue
-        if not frames:
+        if not tables:
             return pd.DataFrame(columns=["key"])
-        df = pd.concat(frames, ignore_index=True)
+        # one Arrow table, then one DataFrame (a DataFrame per file costs ten times as much); the files
+        # of older versions or other settings may differ in columns and types: unified, missing ones null
+        df = pa.concat_tables(tables, promote_options="permissive").to_pandas()
         return df.drop_duplicates("key", keep="last").reset_index(drop=True)
 
     def _write(self, table, name: str) -> Path:
@@ -751,6 +765,22 @@ def load_table(out):
 
 
 # ---------------------------------------------------------------------------
+#: Dask settings of the local cluster of a sweep.  With one worker per core, whatever CPU the engine's
+#: own processes take (scheduler, nannies, workers' event loops) comes out of the points: these cut it
+#: (``python benchmarks/run.py --sweep``; workers of an existing cluster take them as environment
+#: variables, see the README).
+ENGINE_CONFIG = {
+    # the workers' statistical profiler samples the running task every 10 ms, for a dashboard view
+    "distributed.worker.profile.enabled": False,
+    # every process's event-loop health check (default 20 ms)
+    "distributed.admin.tick.interval": "200ms",
+    # CPU / memory / network counters of every process (default 500 ms)
+    "distributed.admin.system-monitor.interval": "5s",
+    # the nannies' memory-limit check (default 100 ms)
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 def _start_client(workers: Optional[int], scheduler: Optional[str]):
     from distributed import Client, LocalCluster
 
@@ -761,9 +791,7 @@ def _start_client(workers: Optional[int], scheduler: Optional[str]):
         raise SweepError(f"--workers must be >= 1, got {workers}")
     import dask
 
-    # the workers' statistical profiler samples the running task every 10 ms: a few per cent of
-    # every point, for a dashboard view a sweep does not need
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    with dask.config.set(ENGINE_CONFIG):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                                silence_logs=logging.ERROR)
     return Client(cluster), cluster
