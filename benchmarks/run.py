@@ -300,6 +300,24 @@ def _plain_parallel(plains, pts) -> float:
     return time.perf_counter() - t0
 
 
+def _paired_batches(client, plains, pts) -> list:
+    """Batches of as many points as ``client`` has workers: each batch in as many plain processes at once,
+    then at once as tasks, one to a worker; the ratios of the two walls (back to back: free of the
+    machine's drift; the tasks' dispatch and results included, the store not)."""
+    from bike_pin.studies.sweep import _run_on_worker
+
+    addrs = sorted(client.scheduler_info()["workers"])
+    w = len(addrs)
+    ratios = []
+    for k in range(0, len(pts) - w + 1, w):
+        batch = pts[k:k + w]
+        base = _plain_parallel(plains[:w], batch)
+        t0 = time.perf_counter()
+        client.gather([client.submit(_run_on_worker, p, workers=[a], pure=False) for p, a in zip(batch, addrs)])
+        ratios.append((time.perf_counter() - t0) / base)
+    return ratios
+
+
 def _dask_defaults_client():
     """A 1-worker LocalCluster with Dask's own settings (not the sweep's ENGINE_CONFIG); (client, cluster)."""
     import logging
@@ -353,8 +371,12 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
     apart (``cluster_start_s``, ``worker_warmup_s``) and included in
     ``cold_wall_s``, what the CLI takes from nothing.
 
-    This machine's speed drifts by tens of per cent within a minute, as much as
-    the overhead to be measured, so two drift-free figures go beside it:
+    This machine's speed drifts by tens of per cent within a minute, more than
+    the overhead to be measured, so three drift-free figures go beside it:
+
+    - ``paired_overhead_fraction``: the median over batches of ``workers``
+      points of the batch's wall as tasks, one to a worker, over its wall in as
+      many plain processes at once, run back to back (``pairs`` points a round);
 
     - ``outside_points_fraction``: ``(wall * workers - sum of the rows' wall_s)``
       over the rows' ``wall_s``, the engine's time outside the runs, both
@@ -400,6 +422,7 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
             start = time.perf_counter() - t0
             try:
                 warm, wall, table = _sweep_on(client, grid, duration, switch_time, isolate=True)
+                paired = _paired_batches(client, plains, pts[:pairs])
             finally:
                 client.close()
                 cluster.close()
@@ -411,11 +434,13 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
                 "plain_processes_wall_s": base, "plain_processes_speedup": serial / base,
                 "overhead_per_point_s": over, "overhead_fraction": wall / base - 1,
                 "overhead_vs_serial_fraction": wall * w / serial - 1, "speedup_vs_serial": serial / wall,
-                "point_wall_s": inside / len(points), "outside_points_fraction": (wall * w - inside) / inside}
+                "point_wall_s": inside / len(points), "outside_points_fraction": (wall * w - inside) / inside,
+                "paired_ratios": paired}
             e = this["by_workers"][str(w)]
             print(f"sweep round {r + 1}/{rounds}, {w} workers: {wall:.2f} s for {len(points)} points ({w} plain "
                   f"process(es) {base:.2f} s, serial {serial:.2f} s): overhead {100 * e['overhead_fraction']:.1f} %, "
-                  f"outside the points {100 * e['outside_points_fraction']:.1f} %", file=sys.stderr)
+                  f"outside the points {100 * e['outside_points_fraction']:.1f} %, paired "
+                  f"{100 * statistics.median(paired) - 100:.1f} %", file=sys.stderr)
         per_round.append(this)
 
     def med(get):
@@ -427,9 +452,12 @@ def bench_sweep(workers=SWEEP_WORKERS, grid=None, duration: float = SWEEP_DURATI
            "serial_spread": max(x["serial_s"] for x in per_round) / min(x["serial_s"] for x in per_round) - 1,
            "by_workers": {}}
     for w in workers:
-        keys = per_round[0]["by_workers"][str(w)]
-        out["by_workers"][str(w)] = {k: med(lambda x, k=k, w=w: x["by_workers"][str(w)][k]) for k in keys}
-        out["by_workers"][str(w)]["workers"] = w
+        keys = [k for k in per_round[0]["by_workers"][str(w)] if k != "paired_ratios"]
+        e = out["by_workers"][str(w)] = {k: med(lambda x, k=k, w=w: x["by_workers"][str(w)][k]) for k in keys}
+        e["workers"] = w
+        ratios = [r for x in per_round for r in x["by_workers"][str(w)]["paired_ratios"]]
+        e["paired_overhead_fraction"] = statistics.median(ratios) - 1
+        e["paired_batches"] = len(ratios)
     # the runs' own slowdown in a worker, point process against task thread, each pair back to back, on the
     # sweep's local cluster and on one with Dask's default settings (what `dask worker` runs unless told)
     out["point_slowdown"] = {}
@@ -578,15 +606,19 @@ def readme_table(res: dict) -> str:
     if sw:
         lines += ["", f"| sweep ({sw['points']} propulsion runs of {sw['duration_s']:g} s, {sw.get('backend', 'numpy')} "
                       "backend, Dask LocalCluster) | wall [s] | points/s | same points in as many plain processes "
-                      "[s] | engine overhead per point [s] | overhead / work per point | engine time outside the "
-                      "points | against one process | cluster start + worker warm-up [s] |",
-                  "|---|---|---|---|---|---|---|---|---|",
+                      "[s] | engine overhead per point [s] | overhead / work per point | the same, back to back "
+                      "| engine time outside the points | against one process | cluster start + worker warm-up [s] |",
+                  "|---|---|---|---|---|---|---|---|---|---|",
                   f"| one plain process, no engine | {sw['serial_s']:.1f} | {sw['points'] / sw['serial_s']:.2f} "
-                  "| — | — | — | — | — | — |"]
+                  "| — | — | — | — | — | — | — |"]
         for w in sw["by_workers"].values():
+            each = [x["by_workers"][str(w["workers"])]["overhead_fraction"] for x in sw.get("rounds_detail", [])]
+            spread = f" ({100 * min(each):.1f} to {100 * max(each):.1f} %)" if len(each) > 1 else ""
             lines.append(f"| {w['workers']} worker(s) | {w['wall_s']:.1f} | {w['points_per_s']:.2f} | "
                          f"{w.get('plain_processes_wall_s', math.nan):.1f} | {w['overhead_per_point_s']:.3f} | "
-                         f"{100 * w['overhead_fraction']:.1f} % | {100 * w.get('outside_points_fraction', math.nan):.1f} % "
+                         f"{100 * w['overhead_fraction']:.1f} %{spread} | "
+                         f"{100 * w.get('paired_overhead_fraction', math.nan):.1f} % "
+                         f"| {100 * w.get('outside_points_fraction', math.nan):.1f} % "
                          f"| {100 * w.get('overhead_vs_serial_fraction', math.nan):+.1f} % | "
                          f"{w['cluster_start_s'] + w['worker_warmup_s']:.1f} |")
         ps = sw.get("point_slowdown")
@@ -601,7 +633,9 @@ def readme_table(res: dict) -> str:
                             f"{100 * ps['worker_thread_dask_defaults']['median']:+.1f} %. "
                             if "worker_thread_dask_defaults" in ps else "") +
                          f"Medians of {sw['rounds']} interleaved rounds; the one-process time varied by "
-                         f"{100 * sw['serial_spread']:.0f} % between rounds (`python benchmarks/run.py --sweep`).")
+                         f"{100 * sw['serial_spread']:.0f} % between rounds. Measured by "
+                         "`python benchmarks/run.py --sweep`, which may run at another time than the rest of this "
+                         "table (compare its one-process time with the propulsion run above).")
     op = res.get("optimize")
     if op:
         sb = op.get("best_sinusoid_speed")
