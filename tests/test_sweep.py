@@ -152,9 +152,11 @@ def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
     from bike_pin.studies.point_process import WATCH_INTERVAL
 
     time.sleep(3 * WATCH_INTERVAL)
+    workers_now = set(cluster.run(os.getpid).values())  # the survivor and the victim's restarted successor
+    assert killed[0] not in workers_now
     orphans = [p for p in psutil.process_iter(["cmdline"])
                if "bike_pin.studies.point_process" in " ".join(p.info["cmdline"] or [])
-               and p.ppid() not in pids and p.status() != psutil.STATUS_ZOMBIE]
+               and p.ppid() not in workers_now and p.status() != psutil.STATUS_ZOMBIE]
     assert not orphans
     assert not set(table["status"]) & {"lost", "error"}  # every point ran to its physical end
     stored = load_table(tmp_path)
