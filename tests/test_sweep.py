@@ -131,15 +131,18 @@ def test_local_cluster_sweep_resume_and_rows_equal_single_runs(cluster, tmp_path
 
 def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
     grid = parse_grid("propulsion", ["amplitude=0.3:0.45:0.05", "frequency=1:1.5:0.5"])
+    import psutil
+
     pids = set(cluster.run(os.getpid).values())
-    seen, killed = [], []
+    seen, killed, victim_children = [], [], []
 
     def on_result(row):
         seen.append(row["key"])
         if not killed:
-            # the other worker has not reported yet: it is in the middle of its first point
+            # the other worker has not reported yet: it is in the middle of its first point, in its point process
             done_by = int(row["worker"].rsplit(":", 1)[1])
             victim, = pids - {done_by}
+            victim_children.extend(psutil.Process(victim).children())
             os.kill(victim, signal.SIGKILL)
             killed.append(victim)
 
@@ -148,10 +151,11 @@ def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
     s = table.attrs["summary"]
     assert killed and s["points"] == 8 and s["lost"] == 0 and s["computed"] == 8
     # the victim's point process, computing when its worker died, did not stay behind as an orphan
-    import psutil
     from bike_pin.studies.point_process import WATCH_INTERVAL
 
     time.sleep(3 * WATCH_INTERVAL)
+    assert victim_children and not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE
+                                       for c in victim_children)
     workers_now = set(cluster.run(os.getpid).values())  # the survivor and the victim's restarted successor
     assert killed[0] not in workers_now
     orphans = [p for p in psutil.process_iter(["cmdline"])
