@@ -40,6 +40,13 @@ from .transcription import (
 #: objective, not a limit (the limits are the settings').
 TORQUE_SCALE = (50.0, 150.0)
 TORQUE_WEIGHT = 2e-5
+#: IPOPT options of a solve warm-started from a coarse optimum (:attr:`OptimizeSettings.coarse_nodes`).
+#: The default start, barrier parameter 0.1 and the adaptive update, throws such a start away: on the
+#: docs' friction case (12 s, 300 nodes, mu = 0.8) the resampled 75-node optimum, V(T) = 4.61 m/s,
+#: fell to the least end speed, 0.70 m/s, in 8 iterations, and the solve crept back up (2.9 m/s
+#: after 190).  Started at 1e-5 and decreased monotonically (Fiacco-McCormick), the barrier keeps
+#: it (feasible in 10 iterations at 4.46 m/s).
+WARM_START_OPTIONS = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-5}
 #: IPOPT iterations per progress line (the ``--every`` of ``bike-pin optimize``).
 EVERY_RANGE = Range(MAX_ITER_RANGE[0], MAX_ITER_RANGE[1], integer=True)
 
@@ -163,7 +170,8 @@ def friction_constraints(model: BicycleModel, settings: OptimizeSettings, functi
 
 
 def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory, functions=None,
-              v_min: float | None = None, progress=None, every: int = 10, compile: bool = True):
+              v_min: float | None = None, progress=None, every: int = 10, compile: bool = True,
+              ipopt_options: dict | None = None):
     """Transcribe and solve the optimal-gait problem (module docstring).
 
     Parameters
@@ -181,6 +189,8 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
         Called every ``every`` IPOPT iterations (:data:`EVERY_RANGE`).
     compile : bool
         Compile the per-point functions to C (:func:`point_functions`).
+    ipopt_options : dict, optional
+        CasADi ``nlpsol`` options over the defaults (e.g. :data:`WARM_START_OPTIONS`).
 
     Returns
     -------
@@ -274,6 +284,7 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
     opts = {"ipopt.max_iter": int(settings.max_iter), "ipopt.tol": settings.tol, "ipopt.print_level": 0,
             "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
             "ipopt.nlp_scaling_method": "gradient-based"}
+    opts.update(ipopt_options or {})
     cb = None
     if progress is not None:
         cb = _Progress(ca, x.shape[0], g.shape[0], lbg, ubg, every, progress)
@@ -297,5 +308,5 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
     return traj, stats
 
 
-__all__ = ["EVERY_RANGE", "TORQUE_SCALE", "TORQUE_WEIGHT", "SolverStats", "check_every", "end_speed_min",
-           "friction_constraints", "solve_ocp"]
+__all__ = ["EVERY_RANGE", "TORQUE_SCALE", "TORQUE_WEIGHT", "WARM_START_OPTIONS", "SolverStats", "check_every",
+           "end_speed_min", "friction_constraints", "solve_ocp"]

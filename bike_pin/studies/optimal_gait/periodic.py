@@ -183,12 +183,7 @@ def guess_period(model: BicycleModel, settings: CruiseSettings, speed: float | N
 
 def resample_period(trajectory: Trajectory, nodes: int) -> Trajectory:
     """A period on ``nodes`` intervals from another's polynomials (a coarse solution as a fine warm start)."""
-    T = trajectory.duration
-    tau_c, _ = radau_coefficients(trajectory.degree)
-    tp = (np.arange(nodes)[:, None] * T / nodes + tau_c[1:][None, :] * T / nodes).ravel()
-    Y = np.array([trajectory.y(t) for t in tp])
-    U = np.array([trajectory.u(t) for t in np.linspace(0.0, T, nodes + 1)])
-    return Trajectory(T, trajectory.y0.copy(), Y, U, trajectory.degree)
+    return trajectory.resample(nodes)
 
 
 def solve_periodic(model: BicycleModel, settings: CruiseSettings, warm: Trajectory, functions, *,

@@ -127,8 +127,15 @@ class OptimizeSettings(Options):
         Fraction of ``mu`` the optimizer may use (:data:`FRICTION_HEADROOM`).
     min_normal_force : float
         Least normal force at each contact with a friction limit [N] (:data:`MIN_NORMAL_FORCE`).
+    coarse_nodes : int
+        Collocation intervals of a first, coarse solve from the sinusoid's warm start (0, the
+        default: none).  Given, the coarse optimum, resampled on ``nodes`` intervals
+        (:meth:`~bike_pin.studies.optimal_gait.transcription.Trajectory.resample`), starts the solve
+        on ``nodes``, with IPOPT's barrier parameter started small and decreased monotonically
+        (:data:`~bike_pin.studies.optimal_gait.nlp.WARM_START_OPTIONS`).  The problem solved and
+        reported is the one on ``nodes``; the coarse one only starts it.  Fewer than ``nodes``.
     max_iter : int
-        IPOPT iteration limit (:data:`bike_pin.util.ranges.MAX_ITER_RANGE`).
+        IPOPT iteration limit of each solve (:data:`bike_pin.util.ranges.MAX_ITER_RANGE`).
     tol : float
         IPOPT tolerance.
     """
@@ -177,7 +184,10 @@ class OptimizeSettings(Options):
                                       "use", "-", low=0.0, low_open=True, high=1.0)
     min_normal_force: float = option(MIN_NORMAL_FORCE, "least normal force at each contact with --friction", "N",
                                      low=0.0, low_open=True, high=1e4)
-    max_iter: int = option(1000, "IPOPT iteration limit", kind="int", low=MAX_ITER_RANGE[0], high=MAX_ITER_RANGE[1])
+    coarse_nodes: int = option(0, "collocation intervals of a first, coarse solve whose optimum, resampled, starts "
+                               "the solve on --nodes (0: none)", kind="int", low=0, high=NODES_RANGE[1])
+    max_iter: int = option(1000, "IPOPT iteration limit (of each solve)", kind="int", low=MAX_ITER_RANGE[0],
+                           high=MAX_ITER_RANGE[1])
     tol: float = option(1e-8, "IPOPT tolerance", "-", low=1e-14, high=1e-2)
 
     def __post_init__(self):
@@ -201,6 +211,9 @@ class OptimizeSettings(Options):
         return RunOptions.from_mapping({k: getattr(self, k) for k in names})
 
     def validate(self) -> None:
+        if self.coarse_nodes and not NODES_RANGE[0] <= self.coarse_nodes < self.nodes:
+            raise self.error(f"--coarse-nodes {self.coarse_nodes} must be 0 (no coarse solve) or at least "
+                             f"{NODES_RANGE[0]} and fewer than --nodes {self.nodes}")
         rate = self.nodes / self.duration
         if rate > MAX_NODES_PER_SECOND:
             raise self.error(f"--nodes {self.nodes} over --duration {self.duration:g} s is {rate:.4g} intervals per "

@@ -11,7 +11,7 @@ import numpy as np
 from ...scenarios.resistance import scenario_model
 from ...util.jsonable import to_jsonable
 from .friction import friction_needs, trajectory_contact, utilization
-from .nlp import SolverStats, check_every, end_speed_min, solve_ocp
+from .nlp import WARM_START_OPTIONS, SolverStats, check_every, end_speed_min, solve_ocp
 from .proof import handover_contact_function, replay
 from .settings import OptimizeError, OptimizeSettings
 from .transcription import Trajectory, dynamics_functions, trajectory_from_run
@@ -45,6 +45,8 @@ class OptimalGait:
         (:func:`~bike_pin.studies.optimal_gait.friction.friction_needs`), and ``points_over_friction``:
         the number of those points whose utilization exceeds ``settings.friction`` (0 without one),
         ``handover_utilization``: at T under io-phi-rho's torque.
+    coarse_stats, coarse_speed : SolverStats, float or None
+        The first, coarse solve's outcome and ``V(T)`` [m/s] (``settings.coarse_nodes``; None without).
     sinusoid : dict or None
         The best stabilized (or the given) sinusoid's summary
         (:func:`best_sinusoid`); ``sinusoid_rows`` every row of the sweep,
@@ -69,6 +71,8 @@ class OptimalGait:
     warm_start_run: object = None
     resistance: dict | None = None
     nlp_friction: dict | None = None
+    coarse_stats: SolverStats | None = None
+    coarse_speed: float | None = None
 
     def sinusoid_friction(self) -> dict | None:
         """The friction the compared sinusoid needs until T (:func:`friction_needs`), None without one."""
@@ -85,6 +89,10 @@ class OptimalGait:
                "solver_success": bool(self.stats.success), "proof_status": rs["status"],
                "simulated_speed": rs["simulated_speed"], "tracking_error_max": rs["tracking_error_max"],
                "peak_tau_delta": rs["peak_tau_delta"], "peak_tau_rho": rs["peak_tau_rho"]}
+        cs = self.coarse_stats
+        out["coarse_solve"] = None if cs is None else {
+            "nodes": self.settings.coarse_nodes, "solver_status": cs.status, "solver_success": cs.success,
+            "iterations": cs.iterations, "wall_s": cs.wall_s, "optimal_speed": self.coarse_speed}
         out.update({"friction": self.settings.friction, "nlp_friction": self.nlp_friction,
                     "simulated_friction": rs.get("friction"), "simulated_friction_run": rs.get("friction_run"),
                     "resistance": self.resistance})
@@ -192,12 +200,27 @@ def optimize_propulsion(params="seed", settings: OptimizeSettings | None = None,
             warm_src = {"gait": dict(given or {}), "stabilized": False, "limits": False}
             emit("no sinusoid of the sweep finishes within the limits; warm start from the gait without limits, "
                  "its torques clipped")
-    warm = trajectory_from_run(model, warm_run, T, settings.nodes, limits * settings.headroom)
 
     def prog(it, f, viol, wall):
         emit(f"ipopt iteration {it:5d}: objective {f:+.6f}, max violation {viol:.2e}, {wall:7.1f} s")
 
-    traj, stats = solve_ocp(model, settings, warm, fns, v_min=v_min, progress=prog, every=every)
+    coarse_stats = coarse_speed = None
+    fine_opts = None
+    nc = settings.coarse_nodes
+    if nc:
+        # a first solve on the coarse mesh from the sinusoid; its optimum starts the solve on settings.nodes
+        cwarm = trajectory_from_run(model, warm_run, T, nc, limits * settings.headroom)
+        ctraj, coarse_stats = solve_ocp(model, settings.replace(nodes=nc), cwarm, fns, v_min=v_min, progress=prog,
+                                        every=every)
+        coarse_speed = model.forward_speed(ctraj.Y[-1, model.nq:])
+        emit(f"ipopt, coarse solve on {nc} intervals: {coarse_stats.status} after {coarse_stats.iterations} "
+             f"iterations, {coarse_stats.wall_s:.1f} s, V(T) = {coarse_speed:.4f} m/s")
+        if coarse_stats.success:
+            warm, fine_opts = ctraj.resample(settings.nodes), WARM_START_OPTIONS
+    if fine_opts is None:
+        warm = trajectory_from_run(model, warm_run, T, settings.nodes, limits * settings.headroom)
+    traj, stats = solve_ocp(model, settings, warm, fns, v_min=v_min, progress=prog, every=every,
+                            ipopt_options=fine_opts)
     emit(f"ipopt: {stats.status} after {stats.iterations} iterations, {stats.wall_s:.1f} s")
     opt_speed = model.forward_speed(traj.Y[-1, model.nq:])
     tc, cc = trajectory_contact(model, traj, fns)
@@ -225,7 +248,7 @@ def optimize_propulsion(params="seed", settings: OptimizeSettings | None = None,
                        optimal_speed=opt_speed, v_min=v_min, replay=rep, replay_summary=rs, sinusoid=sin_s,
                        sinusoid_rows=list(rows), sinusoid_run=sin_res, sinusoid_sweep=dict(rows.sweep),
                        warm_start_source=warm_src, warm_start_run=warm_run, resistance=res_used,
-                       nlp_friction=nlp_friction)
+                       nlp_friction=nlp_friction, coarse_stats=coarse_stats, coarse_speed=coarse_speed)
 
 
 #: The proof's status when the replay could not be simulated (:func:`failed_replay`).

@@ -298,6 +298,19 @@ class Trajectory:
         k, s = self.locate(t)
         return (1.0 - s) * self.U[k] + s * self.U[k + 1]
 
+    def resample(self, nodes: int) -> Trajectory:
+        """The same trajectory on ``nodes`` intervals: states from the collocation polynomials, torques linear.
+
+        A coarse optimum as the warm start of a finer mesh (:attr:`OptimizeSettings.coarse_nodes
+        <bike_pin.studies.optimal_gait.OptimizeSettings>`); ``y0`` is kept.
+        """
+        tau_c, _ = radau_coefficients(self.degree)
+        h = self.duration / nodes
+        tp = (np.arange(nodes)[:, None] * h + tau_c[1:][None, :] * h).ravel()
+        Y = np.array([self.y(t) for t in tp])
+        U = np.array([self.u(t) for t in np.linspace(0.0, self.duration, nodes + 1)])
+        return Trajectory(self.duration, self.y0.copy(), Y, U, self.degree)
+
     def y(self, t: float) -> np.ndarray:
         """State at ``t`` from the collocation polynomial of its interval."""
         k, s = self.locate(t)
