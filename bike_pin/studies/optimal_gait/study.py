@@ -210,8 +210,8 @@ def optimize_propulsion(params="seed", settings: OptimizeSettings | None = None,
     if nc:
         # a first solve on the coarse mesh from the sinusoid; its optimum starts the solve on settings.nodes
         cwarm = trajectory_from_run(model, warm_run, T, nc, limits * settings.headroom)
-        ctraj, coarse_stats = solve_ocp(model, settings.replace(nodes=nc), cwarm, fns, v_min=v_min, progress=prog,
-                                        every=every)
+        ctraj, coarse_stats = solve_ocp(model, settings.replace(nodes=nc, coarse_nodes=0), cwarm, fns, v_min=v_min,
+                                        progress=prog, every=every)
         coarse_speed = model.forward_speed(ctraj.Y[-1, model.nq:])
         emit(f"ipopt, coarse solve on {nc} intervals: {coarse_stats.status} after {coarse_stats.iterations} "
              f"iterations, {coarse_stats.wall_s:.1f} s, V(T) = {coarse_speed:.4f} m/s")
