@@ -235,6 +235,8 @@ def test_optimize_docs_writes_the_page_from_its_cases(small, tmp_path, monkeypat
     assert [s.max_lean for s in seen[1:]] == [HUMAN_LIMITS.lean_range] * 3
     assert [s.max_lean_rate for s in seen[1:]] == [HUMAN_LIMITS.lean_rate] * 3
     assert all(s.nodes == 30 and s.duration == 12.0 for s in seen)
+    # the friction-limited case alone starts from a coarse solve, on a quarter of the intervals
+    assert [s.coarse_nodes for s in seen] == [0, 0, 0, 30 // page.COARSE_DIVISOR]
     text = (tmp_path / "optimal_gait.md").read_text()
     assert "| unlimited | none | none | none | optimal |" in text and "| person-scale | 50 / 150 |" in text
     assert "## The friction each optimum needs" in text

@@ -129,6 +129,23 @@ def test_friction_constraint_binds_holds_at_every_point_and_the_simulation_agree
     assert s["best_sinusoid_friction"] is None or "peak_utilization" in s["best_sinusoid_friction"]
 
 
+def test_a_coarse_solve_starts_the_fine_one_and_the_fine_one_converges_within_the_limit():
+    # the small problem held to the friction limit, first solved on half the intervals
+    # (OptimizeSettings.coarse_nodes): the coarse optimum, resampled, starts the solve on N_SMALL
+    og = op.optimize_propulsion("seed", _settings(friction=MU, friction_headroom=HEADROOM, coarse_nodes=N_SMALL // 2))
+    assert og.coarse_stats is not None and og.coarse_stats.success, og.coarse_stats
+    assert og.stats.success, og.stats.status
+    # the reported problem is the fine one: its mesh, its constraint at every point
+    assert og.trajectory.N == N_SMALL and og.nlp_friction["points"] == 1 + 3 * N_SMALL
+    assert og.nlp_friction["points_over_friction"] == 0
+    assert max(og.nlp_friction["peak_utilization"].values()) <= MU * HEADROOM + 1e-6
+    cs = og.summary()["coarse_solve"]
+    assert cs["nodes"] == N_SMALL // 2 and cs["solver_success"] is True
+    assert cs["iterations"] == og.coarse_stats.iterations
+    assert cs["optimal_speed"] == pytest.approx(og.coarse_speed) and og.coarse_speed > og.v_min - 1e-6
+    assert og.replay_summary["status"] not in ("skid", "lift_off"), og.replay_summary["status"]
+
+
 def test_resistance_settings_reach_the_model_and_are_checked():
     s = op.OptimizeSettings(resistance="road", rolling_coefficient=0.006)
     ro = s.run_options()
@@ -147,7 +164,7 @@ def test_cli_optimize_on_road_reports_resistance_and_friction(tmp_path, capsys):
 
     rc = main(["optimize", "propulsion", "--duration", "2", "--nodes", "20", "--max-steer-torque", "50",
                "--max-lean-torque", "150", "--seed-gait", "--resistance", "road", "--friction", "0.8",
-               "--max-iter", "3", "--json", "--quiet"])
+               "--max-iter", "3", "--coarse-nodes", "10", "--json", "--quiet"])
     summary = json.loads(capsys.readouterr().out)
     # three iterations do not converge: exit 3, and the proof's status is reported all the same
     assert summary["solver_success"] is False and rc == 3 == optimize_exit_status(summary)
@@ -161,6 +178,10 @@ def test_cli_optimize_on_road_reports_resistance_and_friction(tmp_path, capsys):
         assert set(summary[key]["peak_utilization"]) == {"rear", "front"}
         assert set(summary[key]["min_normal_force"]) == {"rear", "front"}
     assert summary["nlp_friction"]["points"] == 1 + 3 * 20
+    # the coarse solve ran first, on its own mesh and iteration limit; it did not converge, so the fine
+    # solve started from the sinusoid (and is the one reported)
+    assert summary["coarse_solve"]["nodes"] == 10 and summary["coarse_solve"]["iterations"] == 3
+    assert summary["coarse_solve"]["solver_success"] is False and summary["iterations"] == 3
 
 
 def test_a_replay_that_cannot_run_is_a_proof_that_did_not_finish():

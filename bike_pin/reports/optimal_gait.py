@@ -21,6 +21,7 @@ from ..control.limits import HUMAN_LIMITS
 from ..studies.optimal_gait import (
     SEARCH_GRID,
     SETTLE_TIME,
+    WARM_START_OPTIONS,
     OptimizeSettings,
     fastest,
     optimize_propulsion,
@@ -46,6 +47,18 @@ CASES = (("unlimited", (math.inf, math.inf), None, None, {}),
          ("person-scale", HUMAN_LIMITS.torques, None, None, HUMAN_BOUNDS),
          ("road", HUMAN_LIMITS.torques, "road", None, HUMAN_BOUNDS),
          ("road-dry-asphalt", HUMAN_LIMITS.torques, "road", DRY_ASPHALT_FRICTION, HUMAN_BOUNDS))
+
+
+#: The friction-limited case is first solved on ``nodes // COARSE_DIVISOR`` intervals (75 of the page's
+#: 300: 0.16 s), whose optimum starts the solve on ``nodes`` (:attr:`OptimizeSettings.coarse_nodes`): from
+#: the sinusoid's start IPOPT did not converge on 300 intervals in 1000 iterations (2.49 m/s at the
+#: last), where the 75-interval problem converges in under 200.
+COARSE_DIVISOR = 4
+
+
+def coarse_nodes(nodes: int, friction) -> int:
+    """The coarse solve's intervals of a case of the page: ``nodes // COARSE_DIVISOR`` with a friction limit, else 0."""
+    return nodes // COARSE_DIVISOR if friction is not None and nodes // COARSE_DIVISOR >= 2 else 0
 
 
 def spectrum(t: np.ndarray, x: np.ndarray):
@@ -186,7 +199,8 @@ def write_optimal_gait_page(out, nodes: int = 300, *, sweep_dir=None, workers: i
     try:
         for name, lim, resistance, friction, bounds in CASES:
             s = OptimizeSettings(duration=12.0, nodes=nodes, max_steer_torque=lim[0], max_lean_torque=lim[1],
-                                 resistance=resistance, friction=friction, **bounds)
+                                 resistance=resistance, friction=friction,
+                                 coarse_nodes=coarse_nodes(nodes, friction), **bounds)
             emit(f"case {name}: torque limits {lim}, resistance {resistance or 'none'}, friction {friction}")
             og = optimize_propulsion("seed", s, search=True, log=emit,
                                      sweep_dir=sweep_dir if tmp is None else tmp.name, workers=workers)
@@ -231,7 +245,7 @@ def optimal_gait_markdown(rows) -> str:
         L.append(f"{head} | optimal | {og.optimal_speed:.4f} | {_speed(rs['simulated_speed'])} | "
                  f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f} | {rs['peak_tau_delta']:.1f} | "
                  f"{rs['peak_tau_rho']:.1f} | {rs['tracking_error_max']:.2e} | {og.stats.status}, "
-                 f"{og.stats.iterations} it, {og.stats.wall_s:.0f} s |")
+                 f"{og.stats.iterations} it, {og.stats.wall_s:.0f} s{_coarse_text(og)} |")
         s = og.sinusoid
         if s is None:
             fr = fastest(og.sinusoid_rows, stabilized=False)
@@ -280,6 +294,15 @@ def optimal_gait_markdown(rows) -> str:
     return "\n".join(L)
 
 
+def _coarse_text(og) -> str:
+    """The IPOPT cell's note on the coarse solve that started this one (empty without)."""
+    cs = getattr(og, "coarse_stats", None)
+    if cs is None:
+        return ""
+    return (f" (started from the optimum on {og.settings.coarse_nodes} intervals: {cs.status}, {cs.iterations} it, "
+            f"{cs.wall_s:.0f} s)")
+
+
 def _resistance_name(og) -> str:
     return og.settings.resistance or "none"
 
@@ -309,6 +332,14 @@ def _cases_text(rows) -> str:
             "tracking feedback, as for the torques) and N >= 20 N, with the exact contact forces of the model "
             "(those of `bike_pin.contact_forces`, the constrained dynamics with the resistance); the replay runs "
             "with `friction` = mu, so a simulation that needs more ends `skid`.")
+    fr = next((og for _, _, og, _ in rows if og.settings.friction is not None and og.settings.coarse_nodes), None)
+    if fr is not None:
+        txt += (f" That case is first solved on {fr.settings.coarse_nodes} intervals from the warm start, and the "
+                f"optimum found there, resampled on the {fr.settings.nodes} intervals, starts the solve of the "
+                "table (with IPOPT's barrier parameter started at "
+                f"{WARM_START_OPTIONS['ipopt.mu_init']:g} and decreased monotonically, so the start is kept); "
+                f"the problem solved and reported is the one on {fr.settings.nodes} intervals "
+                f"(`bike-pin optimize propulsion ... --coarse-nodes {fr.settings.coarse_nodes}`).")
     return txt
 
 
@@ -368,6 +399,6 @@ def _paragraph(rows) -> str:
             "different start can end in a different local optimum.")
 
 
-__all__ = ["CASES", "DRY_ASPHALT_FRICTION", "HUMAN_BOUNDS", "dominant_frequency", "friction_section", "gait_features",
-           "optimal_gait_markdown", "plot_gait", "reference_friction", "reference_run", "sinusoid_features",
-           "spectrum", "write_optimal_gait_page"]
+__all__ = ["CASES", "COARSE_DIVISOR", "DRY_ASPHALT_FRICTION", "HUMAN_BOUNDS", "coarse_nodes", "dominant_frequency",
+           "friction_section", "gait_features", "optimal_gait_markdown", "plot_gait", "reference_friction",
+           "reference_run", "sinusoid_features", "spectrum", "write_optimal_gait_page"]
