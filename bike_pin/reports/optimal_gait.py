@@ -50,9 +50,11 @@ CASES = (("unlimited", (math.inf, math.inf), None, None, {}),
 
 
 #: The friction-limited case is first solved on ``nodes // COARSE_DIVISOR`` intervals (75 of the page's
-#: 300: 0.16 s), whose optimum starts the solve on ``nodes`` (:attr:`OptimizeSettings.coarse_nodes`): from
-#: the sinusoid's start IPOPT did not converge on 300 intervals in 1000 iterations (2.49 m/s at the
-#: last), where the 75-interval problem converges in under 200.
+#: 300: 0.16 s), whose optimum starts the solve on ``nodes`` (:attr:`OptimizeSettings.coarse_nodes`).  From
+#: the sinusoid's start, IPOPT on 300 intervals stopped at 1000 iterations at V(T) = 2.49 m/s (an
+#: infeasible start: the clipped sinusoid, V(T) = 0.11 m/s, the dynamics off by 87 rad/s^2); the
+#: 75-interval problem converges from it in 168 iterations (4.61 m/s), and from its optimum the
+#: 300-interval solve passes 5 m/s in about 100 iterations.
 COARSE_DIVISOR = 4
 
 

@@ -42,10 +42,10 @@ TORQUE_SCALE = (50.0, 150.0)
 TORQUE_WEIGHT = 2e-5
 #: IPOPT options of a solve warm-started from a coarse optimum (:attr:`OptimizeSettings.coarse_nodes`).
 #: The default start, barrier parameter 0.1 and the adaptive update, throws such a start away: on the
-#: docs' friction case (12 s, 300 nodes, mu = 0.8) the resampled 75-node optimum, V(T) = 4.61 m/s,
-#: fell to the least end speed, 0.70 m/s, in 8 iterations, and the solve crept back up (2.9 m/s
-#: after 190).  Started at 1e-5 and decreased monotonically (Fiacco-McCormick), the barrier keeps
-#: it (feasible in 10 iterations at 4.46 m/s).
+#: docs' friction case (12 s, 300 intervals, mu = 0.8) the resampled 75-interval optimum, V(T) = 4.61 m/s,
+#: fell to the least end speed, 0.70 m/s, in 8 iterations, and the solve crept back up (2.95 m/s after
+#: 190).  Started at 1e-5 and decreased monotonically (Fiacco-McCormick), the barrier keeps it: the
+#: violation is 3.6e-3 after 10 iterations at 4.46 m/s, and V(T) passes 5 m/s after about 100.
 WARM_START_OPTIONS = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-5}
 #: IPOPT iterations per progress line (the ``--every`` of ``bike-pin optimize``).
 EVERY_RANGE = Range(MAX_ITER_RANGE[0], MAX_ITER_RANGE[1], integer=True)
