@@ -26,11 +26,24 @@ import math
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dgesv
 
 from .kinematics import LWA, cross
 from .model import BicycleData, BicycleModel, ModelError
 from .model.contracts import check_data
+
+
+def dgesv(*args):
+    """LAPACK ``dgesv`` (SciPy's), imported on the first call.
+
+    The compiled path never calls it, and importing ``scipy.linalg`` costs more than a whole
+    compiled run (issue 23).  The first call rebinds this module's name to SciPy's function, so
+    later calls go straight to LAPACK.
+    """
+    from scipy.linalg.lapack import dgesv as lapack
+
+    globals()["dgesv"] = lapack
+    return lapack(*args)
+
 
 #: A_k is called singular when an entry of A_k^{-1} [A_d | I] exceeds this
 #: (the rows of A have entries of order one: lengths of ~1 m, unit rows, so

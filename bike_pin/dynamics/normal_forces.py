@@ -37,10 +37,23 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from ..model import BicycleModel, ModelError
 from .resistance import ResistanceForces
+
+
+def dposv(*args):
+    """LAPACK ``dposv`` (SciPy's), imported on the first call.
+
+    The compiled path never calls it, and importing ``scipy.linalg`` costs more than a whole
+    compiled run (issue 23).  The first call rebinds this module's name to SciPy's function, so
+    later calls go straight to LAPACK.
+    """
+    from scipy.linalg.lapack import dposv as lapack
+
+    globals()["dposv"] = lapack
+    return lapack(*args)
+
 
 #: Rows of the contact-force vector ``C`` (shape (6,)): normal, longitudinal, lateral; rear, front.
 CONTACT_ROWS = ("normal_rear", "normal_front", "longitudinal_rear", "longitudinal_front", "lateral_rear",

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
 from ..kinematics import closure_coordinates, holonomic_residual, project_configuration_unchecked
 from ..model import BicycleData, BicycleModel, ModelError
@@ -39,6 +38,19 @@ from ..model.contracts import check_model, check_state, check_tau, raise_unless_
 from ..nullspace import drift_from_data, fill_constraint_rows, solve_k
 from .normal_forces import ContactForces, contact_from_affine, dissipation_rates, solve_with_resistance, subtree_terms
 from .resistance import ResistanceForces, resistance_forces
+
+
+def dposv(*args):
+    """LAPACK ``dposv`` (SciPy's), imported on the first call.
+
+    The compiled path never calls it, and importing ``scipy.linalg`` costs more than a whole
+    compiled run (issue 23).  The first call rebinds this module's name to SciPy's function, so
+    later calls go straight to LAPACK.
+    """
+    from scipy.linalg.lapack import dposv as lapack
+
+    globals()["dposv"] = lapack
+    return lapack(*args)
 
 
 class ReducedTerms:

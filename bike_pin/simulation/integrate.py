@@ -39,6 +39,7 @@ from ..dynamics import energy, projected_state
 from ..kinematics import HOLONOMIC_TOL, max_holonomic_residual, project_configuration
 from ..model import BicycleModel, ModelError
 from ..nullspace import SingularConstraintError
+from ..params.limits import FALL_ANGLE
 from ..util.phases import phased
 from ..util.signals import Interrupted
 from .contact import FRICTION_MAX, ContactWatch
@@ -55,9 +56,6 @@ def solver_class(method: str):
     from scipy import integrate
 
     return getattr(integrate, method)
-
-#: Default roll angle past which the bicycle counts as fallen [rad].
-FALL_ANGLE = 1.0
 
 
 #: Most output samples a run may store (t_end / dt_out): bounds its memory (~1 kB a sample).

@@ -3,10 +3,30 @@
 * :mod:`bike_pin.util.ranges`: the valid range of a numeric option, its check and its words;
 * :mod:`bike_pin.util.jsonable`: plain JSON values from results with NumPy inside;
 * :mod:`bike_pin.util.files`: the output check made before any work, atomic writes, all-or-none outputs.
-"""
-from .files import OutputPathError, Outputs, atomic_write, check_output_path
-from .jsonable import to_jsonable
-from .ranges import Range, finite_float, in_range, number
 
-__all__ = ["OutputPathError", "Outputs", "Range", "atomic_write", "check_output_path", "finite_float", "in_range",
-           "number", "to_jsonable"]
+Re-exports only, each made on first use (PEP 562): importing :mod:`bike_pin.util.ranges` (as the
+command line's parser does) does not import NumPy, which :mod:`~bike_pin.util.jsonable` needs.
+"""
+import importlib
+
+#: Public name -> the submodule that defines it (imported on first access).
+_LAZY = {
+    **dict.fromkeys(("OutputPathError", "Outputs", "atomic_write", "check_output_path"), "files"),
+    "to_jsonable": "jsonable",
+    **dict.fromkeys(("Range", "finite_float", "in_range", "number"), "ranges"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module("." + module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -55,8 +55,8 @@ def add_arguments(sp, params_arg) -> None:
     parsing against the field's own range (not given: the field's default); the warm-start gait's
     amplitude and frequency take the propulsion scenario's ranges.
     """
-    from ...scenarios import PropulsionOptions
-    from ...studies.optimal_gait import EVERY_RANGE, OptimizeSettings
+    from ...scenarios.options import PropulsionOptions
+    from ...studies.optimal_gait.settings import EVERY_RANGE, OptimizeSettings  # light: no model, no CasADi
 
     params_arg(sp)
     defaults = OptimizeSettings.defaults()
@@ -96,7 +96,8 @@ def sweep_arguments(sp) -> None:
 
 def cmd_optimize(args) -> int:
     from ...reports.optimal_gait import plot_gait
-    from ...studies.optimal_gait import OptimizeSettings, optimize_propulsion
+    from ...studies.optimal_gait import optimize_propulsion
+    from ...studies.optimal_gait.settings import OptimizeSettings
 
     settings = OptimizeSettings.from_mapping({name: getattr(args, name) for name in OptimizeSettings.specs()})
     gait = {k: getattr(args, k) for k in ("amplitude", "frequency") if getattr(args, k) is not None}

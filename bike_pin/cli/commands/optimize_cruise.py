@@ -20,7 +20,7 @@ def cruise_exit_status(summary: dict) -> int:
 
 def add_cruise_arguments(sp, params_arg) -> None:
     """The arguments of ``bike-pin optimize cruise``; ``params_arg(sp)`` adds the CLI's ``--params`` group."""
-    from ...studies.optimal_gait import CruiseSettings
+    from ...studies.optimal_gait.cruise_settings import CruiseSettings  # light: no model, no CasADi
 
     params_arg(sp)
     defaults = CruiseSettings.defaults()

@@ -46,114 +46,53 @@ The optimal periodic gait (``bike-pin optimize cruise``, issue 19), in its own m
 * :mod:`~bike_pin.studies.optimal_gait.cruise`: :func:`optimize_cruise`, :class:`OptimalCruise`.
 
 The docs page ``docs/optimal_gait.md`` and its figures are :mod:`bike_pin.reports.optimal_gait`.
-Re-exports only.
+Re-exports only, each made on first use (PEP 562): :mod:`~bike_pin.studies.optimal_gait.settings`
+and :mod:`~bike_pin.studies.optimal_gait.cruise_settings` (the options, which the command line's
+parser reads) import no model, dynamics, control, simulation nor CasADi; the rest do.
 """
-from .cruise import CRUISE_JSON_KEYS, OptimalCruise, cruise_model, gait_figures, optimize_cruise
-from .cruise_settings import (
-                    MAX_CRUISE_POWER,
-                    MAX_CRUISE_SPEED,
-                    MIN_PROOF_PERIODS,
-                    PROOF_POWER_TOL,
-                    PROOF_SPEED_TOL,
-                    CruiseSettings,
-)
-from .friction import friction_needs, trajectory_contact, utilization
-from .nlp import (
-                    EVERY_RANGE,
-                    TORQUE_SCALE,
-                    TORQUE_WEIGHT,
-                    SolverStats,
-                    check_every,
-                    end_speed_min,
-                    friction_constraints,
-                    solve_ocp,
-)
-from .periodic import (
-                    CONTACT_ROWS,
-                    DENSE_SAMPLES,
-                    GAUGE_COORDS,
-                    PERIODIC_COORDS,
-                    PERIODIC_REG_W,
-                    PeriodicGait,
-                    cruise_functions,
-                    guess_period,
-                    positive_work,
-                    radau_weights,
-                    resample_period,
-                    solve_periodic,
-                    steer_harmonics,
-                    trajectory_positive_power,
-)
-from .periodic_proof import (
-                    SAMPLES_PER_PERIOD,
-                    PeriodicReference,
-                    periodic_gains,
-                    replay_periodic,
-)
-from .proof import (
-                    TRACK_ANGLE_ERR,
-                    TRACK_COORDS,
-                    TRACK_RATE_ERR,
-                    TRACK_TORQUE,
-                    linearization_function,
-                    replay,
-                    tracking_gains,
-)
-from .settings import (
-                    END_SPEED_FACTOR,
-                    FRICTION_HEADROOM,
-                    MAX_ANGLE,
-                    MAX_HORIZON,
-                    MAX_RATE,
-                    MIN_NORMAL_FORCE,
-                    MIN_TORQUE_LIMIT,
-                    SETTLE_TIME,
-                    TRACKING_HEADROOM,
-                    OptimizeError,
-                    OptimizeSettings,
-)
-from .study import REPLAY_FAILED, OptimalGait, failed_replay, optimize_propulsion
-from .transcription import (
-                    DEGREE,
-                    Trajectory,
-                    casadi_module,
-                    constraint_residuals,
-                    contact_function,
-                    contact_point_function,
-                    dynamics_functions,
-                    forward_speed_row,
-                    model_rhs,
-                    point_functions,
-                    radau_coefficients,
-                    state_indices,
-                    trajectory_from_run,
-)
-from .warm_start import (
-                    GAIT_KEYS,
-                    SEARCH_GRID,
-                    SHAPE_KEYS,
-                    SinusoidRows,
-                    best_sinusoid,
-                    fastest,
-                    run_sinusoid,
-                    search_sinusoids,
-                    sinusoid_settings,
-                    sinusoid_summary,
-)
+import importlib
 
-__all__ = ["CONTACT_ROWS", "CRUISE_JSON_KEYS", "CruiseSettings", "DEGREE", "DENSE_SAMPLES", "END_SPEED_FACTOR",
-           "EVERY_RANGE", "FRICTION_HEADROOM", "GAIT_KEYS", "GAUGE_COORDS", "MAX_ANGLE", "MAX_CRUISE_POWER",
-           "MAX_CRUISE_SPEED", "MAX_HORIZON", "MAX_RATE", "MIN_NORMAL_FORCE", "MIN_PROOF_PERIODS",
-           "MIN_TORQUE_LIMIT", "OptimalCruise", "OptimalGait", "OptimizeError", "OptimizeSettings",
-           "PERIODIC_COORDS", "PERIODIC_REG_W", "PROOF_POWER_TOL", "PROOF_SPEED_TOL", "PeriodicGait",
-           "PeriodicReference", "REPLAY_FAILED", "SAMPLES_PER_PERIOD", "SEARCH_GRID", "SETTLE_TIME", "SHAPE_KEYS",
-           "SinusoidRows", "SolverStats", "TORQUE_SCALE", "TORQUE_WEIGHT", "TRACKING_HEADROOM", "TRACK_ANGLE_ERR",
-           "TRACK_COORDS", "TRACK_RATE_ERR", "TRACK_TORQUE", "Trajectory", "best_sinusoid", "casadi_module",
-           "check_every", "constraint_residuals", "contact_function", "contact_point_function", "cruise_functions",
-           "cruise_model", "dynamics_functions", "end_speed_min", "failed_replay", "fastest", "forward_speed_row",
-           "friction_constraints", "friction_needs", "gait_figures", "guess_period", "linearization_function",
-           "model_rhs", "optimize_cruise", "optimize_propulsion", "periodic_gains", "point_functions",
-           "positive_work", "radau_coefficients", "radau_weights", "replay", "replay_periodic", "resample_period",
-           "run_sinusoid", "search_sinusoids", "sinusoid_settings", "sinusoid_summary", "solve_ocp",
-           "solve_periodic", "state_indices", "steer_harmonics", "tracking_gains", "trajectory_contact",
-           "trajectory_from_run", "trajectory_positive_power", "utilization"]
+#: Public name -> the submodule that defines it (imported on first access).
+_LAZY = {
+    **dict.fromkeys(("CRUISE_JSON_KEYS", "OptimalCruise", "cruise_model", "gait_figures", "optimize_cruise"),
+                    "cruise"),
+    **dict.fromkeys(("MAX_CRUISE_POWER", "MAX_CRUISE_SPEED", "MIN_PROOF_PERIODS", "PROOF_POWER_TOL",
+                    "PROOF_SPEED_TOL", "CruiseSettings"), "cruise_settings"),
+    **dict.fromkeys(("friction_needs", "trajectory_contact", "utilization"), "friction"),
+    **dict.fromkeys(("TORQUE_SCALE", "TORQUE_WEIGHT", "SolverStats", "check_every", "end_speed_min",
+                    "friction_constraints", "solve_ocp"), "nlp"),
+    **dict.fromkeys(("CONTACT_ROWS", "DENSE_SAMPLES", "GAUGE_COORDS", "PERIODIC_COORDS", "PERIODIC_REG_W",
+                    "PeriodicGait", "cruise_functions", "guess_period", "positive_work", "radau_weights",
+                    "resample_period", "solve_periodic", "steer_harmonics", "trajectory_positive_power"),
+                    "periodic"),
+    **dict.fromkeys(("SAMPLES_PER_PERIOD", "PeriodicReference", "periodic_gains", "replay_periodic"),
+                    "periodic_proof"),
+    **dict.fromkeys(("TRACK_ANGLE_ERR", "TRACK_COORDS", "TRACK_RATE_ERR", "TRACK_TORQUE",
+                    "linearization_function", "replay", "tracking_gains"), "proof"),
+    **dict.fromkeys(("END_SPEED_FACTOR", "FRICTION_HEADROOM", "MAX_ANGLE", "MAX_HORIZON", "MAX_RATE",
+                    "MIN_NORMAL_FORCE", "MIN_TORQUE_LIMIT", "SETTLE_TIME", "TRACKING_HEADROOM", "OptimizeError",
+                    "OptimizeSettings", "EVERY_RANGE"), "settings"),
+    **dict.fromkeys(("REPLAY_FAILED", "OptimalGait", "failed_replay", "optimize_propulsion"), "study"),
+    **dict.fromkeys(("DEGREE", "Trajectory", "casadi_module", "constraint_residuals", "contact_function",
+                    "contact_point_function", "dynamics_functions", "forward_speed_row", "model_rhs",
+                    "point_functions", "radau_coefficients", "state_indices", "trajectory_from_run"),
+                    "transcription"),
+    **dict.fromkeys(("GAIT_KEYS", "SEARCH_GRID", "SHAPE_KEYS", "SinusoidRows", "best_sinusoid", "fastest",
+                    "run_sinusoid", "search_sinusoids", "sinusoid_settings", "sinusoid_summary"),
+                    "warm_start"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module("." + module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -2,17 +2,15 @@
 
 :class:`CruiseSettings` carries range, unit and help on every field (:mod:`bike_pin.util.options`);
 the API (:func:`~bike_pin.studies.optimal_gait.cruise.optimize_cruise`) checks through them and the
-command line builds its flags from the same fields.
+command line builds its flags from the same fields.  A light module (options and numbers; no model,
+dynamics, control nor simulation import): the parser of ``bike-pin`` reads it.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from ...control.limits import HUMAN_LIMITS
-from ...simulation import FALL_ANGLE
+from ...params.limits import FALL_ANGLE, HUMAN_LIMITS
 from ...util.options import Options, option
 from ...util.ranges import MAX_ITER_RANGE
 from .settings import MAX_ANGLE, MAX_RATE, MIN_TORQUE_LIMIT, TRACKING_HEADROOM, OptimizeError
@@ -72,7 +70,7 @@ class CruiseSettings(Options):
         Bounds of the period (a decision variable) [s].
     max_steer_torque, max_lean_torque : float
         ``|tau_delta|``, ``|tau_rho|`` limits [N m]; default the package's human limits
-        (:data:`bike_pin.control.limits.HUMAN_LIMITS`: 50 and 150 N m, reasons there).
+        (:data:`bike_pin.params.limits.HUMAN_LIMITS`: 50 and 150 N m, reasons there).
     headroom : float
         Fraction of the torque limits the optimizer may use (the rest is the tracking feedback's).
     max_roll, max_steer : float
@@ -152,8 +150,10 @@ class CruiseSettings(Options):
         return "speed" if self.speed is not None else "max_power"
 
     @property
-    def torque_limits(self) -> np.ndarray:
-        """``(tau_delta_max, tau_rho_max)`` [N m]."""
+    def torque_limits(self):
+        """``(tau_delta_max, tau_rho_max)`` [N m] (a NumPy array)."""
+        import numpy as np
+
         return np.array([self.max_steer_torque, self.max_lean_torque], dtype=float)
 
     @property

@@ -19,9 +19,8 @@ import numpy as np
 
 from ...analysis import io_phi_rho_critical_speed
 from ...model import BicycleModel
-from ...util.ranges import MAX_ITER_RANGE, Range
 from .proof import handover_contact_function
-from .settings import OptimizeError, OptimizeSettings
+from .settings import EVERY_RANGE, OptimizeError, OptimizeSettings
 from .transcription import (
     DEGREE,
     Trajectory,
@@ -40,8 +39,6 @@ from .transcription import (
 #: objective, not a limit (the limits are the settings').
 TORQUE_SCALE = (50.0, 150.0)
 TORQUE_WEIGHT = 2e-5
-#: IPOPT iterations per progress line (the ``--every`` of ``bike-pin optimize``).
-EVERY_RANGE = Range(MAX_ITER_RANGE[0], MAX_ITER_RANGE[1], integer=True)
 
 
 @dataclass

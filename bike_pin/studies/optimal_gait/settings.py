@@ -2,21 +2,19 @@
 
 :class:`OptimizeSettings` is checked through its fields' specs (:mod:`bike_pin.util.options`) in
 the API, and ``bike-pin optimize`` builds its numeric flags from the same fields, so every bound
-is written once and is the same in both.
+is written once and is the same in both.  A light module (options and numbers; no model, dynamics,
+control nor simulation import): the parser of ``bike-pin`` reads it.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
 
-import numpy as np
-
-from ...model import ModelError
-from ...scenarios import PropulsionOptions, RunOptions, ScenarioError
-from ...scenarios.options import MAX_DURATION, RESISTANCE_OVERRIDES
-from ...simulation import FALL_ANGLE
+from ...errors import ModelError
+from ...params.limits import FALL_ANGLE
+from ...scenarios.options import MAX_DURATION, RESISTANCE_OVERRIDES, PropulsionOptions, RunOptions, ScenarioError
 from ...util.options import OptionError, Options, option
-from ...util.ranges import MAX_ITER_RANGE, NODES_RANGE
+from ...util.ranges import MAX_ITER_RANGE, NODES_RANGE, Range
 
 #: End speed required at T, as a multiple of io-phi-rho's critical speed: a margin so that the
 #: controller's slowest closed-loop pole is clearly stable.
@@ -50,6 +48,8 @@ MIN_NORMAL_FORCE = 20.0
 #: Fraction of the friction coefficient the optimizer may use (as :data:`TRACKING_HEADROOM` for
 #: the torques): the replay tracks the optimum with feedback, whose errors move the contact forces.
 FRICTION_HEADROOM = 0.95
+#: IPOPT iterations per progress line (the ``--every`` of ``bike-pin optimize``).
+EVERY_RANGE = Range(MAX_ITER_RANGE[0], MAX_ITER_RANGE[1], integer=True)
 
 _GAIT = PropulsionOptions.specs()
 _RUN = {f.name: f for f in fields(RunOptions)}
@@ -207,8 +207,10 @@ class OptimizeSettings(Options):
                              f"second; at most {MAX_NODES_PER_SECOND:g} (fewer --nodes or a longer --duration)")
 
     @property
-    def torque_limits(self) -> np.ndarray:
-        """``(tau_delta_max, tau_rho_max)`` [N m], ``inf`` for no limit."""
+    def torque_limits(self):
+        """``(tau_delta_max, tau_rho_max)`` [N m], ``inf`` for no limit (a NumPy array)."""
+        import numpy as np
+
         return np.array([math.inf if x is None else x for x in (self.max_steer_torque, self.max_lean_torque)],
                         dtype=float)
 
@@ -220,6 +222,6 @@ class OptimizeSettings(Options):
         return {"max_steer_torque": self.max_steer_torque, "max_lean_torque": self.max_lean_torque}
 
 
-__all__ = ["END_SPEED_FACTOR", "FRICTION_HEADROOM", "MAX_ANGLE", "MAX_HORIZON", "MAX_NODES_PER_SECOND", "MAX_RATE",
-           "MIN_HORIZON", "MIN_NORMAL_FORCE", "MIN_TORQUE_LIMIT", "SETTLE_TIME", "TRACKING_HEADROOM", "OptimizeError",
-           "OptimizeSettings"]
+__all__ = ["END_SPEED_FACTOR", "EVERY_RANGE", "FRICTION_HEADROOM", "MAX_ANGLE", "MAX_HORIZON", "MAX_NODES_PER_SECOND",
+           "MAX_RATE", "MIN_HORIZON", "MIN_NORMAL_FORCE", "MIN_TORQUE_LIMIT", "SETTLE_TIME", "TRACKING_HEADROOM",
+           "OptimizeError", "OptimizeSettings"]
