@@ -171,7 +171,7 @@ def add_urdf(sub) -> None:
 
 
 def add_view(sub) -> None:
-    from ..replay import FPS_RANGE, MAX_FRAMES, SPEED_RANGE, TIMEOUT_RANGE
+    from ..replay.limits import FPS_RANGE, MAX_FRAMES, SPEED_RANGE, TIMEOUT_RANGE
 
     sp = sub.add_parser("view", help="replay a saved run in the browser (meshcat) or export HTML")
     sp.add_argument("run", help="a .npz written by `simulate --out`")

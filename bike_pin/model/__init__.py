@@ -5,29 +5,31 @@
 * :mod:`bike_pin.model.contracts`: checks of shapes, finiteness, admissibility and speeds.
 
 :func:`bike_pin.build_model` (in :mod:`bike_pin.backends`) builds a model with its backend.
+Re-exports only, each made on first use (PEP 562): the URDF text (``bike-pin urdf``) needs no
+Pinocchio, which the structure imports.
 """
-from .contracts import (
-                        ADMISSIBLE_TOL,
-                        SPEED_LIMIT,
-                        StateError,
-                        check_data,
-                        check_speed,
-                        check_state,
-                        check_tau,
-                        raise_unless_admissible,
-)
-from .structure import (
-                        Q_NAMES_RIDER,
-                        TAU_NAMES_RIDER,
-                        V_NAMES_RIDER,
-                        BicycleData,
-                        BicycleModel,
-                        ModelError,
-                        build_numpy_model,
-                        create_data,
-)
-from .urdf import urdf_string
+import importlib
 
-__all__ = ["ADMISSIBLE_TOL", "Q_NAMES_RIDER", "SPEED_LIMIT", "TAU_NAMES_RIDER", "V_NAMES_RIDER", "BicycleData",
-           "BicycleModel", "ModelError", "StateError", "build_numpy_model", "check_data", "check_speed",
-           "check_state", "check_tau", "create_data", "raise_unless_admissible", "urdf_string"]
+#: Public name -> the submodule that defines it (imported on first access).
+_LAZY = {
+    **dict.fromkeys(("ADMISSIBLE_TOL", "SPEED_LIMIT", "StateError", "check_data", "check_speed", "check_state",
+                     "check_tau", "raise_unless_admissible"), "contracts"),
+    **dict.fromkeys(("Q_NAMES_RIDER", "TAU_NAMES_RIDER", "V_NAMES_RIDER", "BicycleData", "BicycleModel",
+                     "ModelError", "build_numpy_model", "create_data"), "structure"),
+    "urdf_string": "urdf",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module("." + module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

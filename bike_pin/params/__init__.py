@@ -8,45 +8,42 @@
 * :mod:`bike_pin.params.bicycleparameters`: conversion to and from bicycleparameters
   (the one place for the frame signs) and the leaning-rider split;
 * :mod:`bike_pin.params.resolve`: a preset name, a file or a bicycleparameters spec -> a parameter set;
-* :mod:`bike_pin.params.design`: single numbers of a set by name (``trail``, ``rider.mass``...), for design sweeps.
-"""
-from .bicycleparameters import (
-                         ImportedBicycle,
-                         from_bicycleparameters,
-                         import_bicycle,
-                         rigid_rider_limit,
-                         to_benchmark_parameters,
-)
-from .core import BicycleParams, Body, Geometry, Matrix3, Rider, Vector3, Wheel, build_section
-from .design import DESIGN_PARAMETERS, apply_design, design_value
-from .presets import (
-                         PRESETS,
-                         SEED_FRONT_FRAME_IXZ,
-                         SEED_FRONT_FRAME_IXZ_PRINTED,
-                         UnknownPresetError,
-                         get_preset,
-                         meijaard2007,
-                         seed,
-)
-from .resistance import (
-                         DISSIPATION_CAUSES,
-                         RESISTANCE_PRESETS,
-                         RESISTANCE_VECTOR,
-                         Resistance,
-                         UnknownResistanceError,
-                         load_resistance,
-                         resolve_resistance,
-)
-from .resolve import resolve_params
-from .tables import dump_params_toml, load_params, params_from_dict
-from .validation import InertiaWarning, ParameterError, ParameterWarning
+* :mod:`bike_pin.params.design`: single numbers of a set by name (``trail``, ``rider.mass``...), for design sweeps;
+* :mod:`bike_pin.params.limits`: what a rider can give (:data:`HUMAN_LIMITS`) and when a bicycle has fallen.
 
-__all__ = [
-    "InertiaWarning", "ParameterError", "ParameterWarning", "PRESETS", "SEED_FRONT_FRAME_IXZ",
-    "SEED_FRONT_FRAME_IXZ_PRINTED", "BicycleParams", "Body", "Geometry", "Matrix3", "Rider", "UnknownPresetError",
-    "Vector3", "Wheel", "build_section", "dump_params_toml", "get_preset", "load_params", "meijaard2007",
-    "params_from_dict", "resolve_params", "seed", "ImportedBicycle", "from_bicycleparameters", "import_bicycle",
-    "rigid_rider_limit", "to_benchmark_parameters", "DISSIPATION_CAUSES", "RESISTANCE_PRESETS", "RESISTANCE_VECTOR",
-    "Resistance", "UnknownResistanceError", "load_resistance", "resolve_resistance", "DESIGN_PARAMETERS",
-    "apply_design", "design_value",
-]
+Re-exports only, each made on first use (PEP 562): the option classes that read a limit or a
+resistance (and so ``bike-pin --help``) import no NumPy, which the parameter sets need.
+"""
+import importlib
+
+#: Public name -> the submodule that defines it (imported on first access).
+_LAZY = {
+    **dict.fromkeys(("ImportedBicycle", "from_bicycleparameters", "import_bicycle", "rigid_rider_limit",
+                    "to_benchmark_parameters"), "bicycleparameters"),
+    **dict.fromkeys(("BicycleParams", "Body", "Geometry", "Matrix3", "Rider", "Vector3", "Wheel",
+                    "build_section"), "core"),
+    **dict.fromkeys(("DESIGN_PARAMETERS", "apply_design", "design_value"), "design"),
+    **dict.fromkeys(("PRESETS", "SEED_FRONT_FRAME_IXZ", "SEED_FRONT_FRAME_IXZ_PRINTED", "UnknownPresetError",
+                    "get_preset", "meijaard2007", "seed"), "presets"),
+    **dict.fromkeys(("DISSIPATION_CAUSES", "RESISTANCE_PRESETS", "RESISTANCE_VECTOR", "Resistance",
+                    "UnknownResistanceError", "load_resistance", "resolve_resistance"), "resistance"),
+    "resolve_params": "resolve",
+    **dict.fromkeys(("dump_params_toml", "load_params", "params_from_dict"), "tables"),
+    **dict.fromkeys(("InertiaWarning", "ParameterError", "ParameterWarning"), "validation"),
+    **dict.fromkeys(("FALL_ANGLE", "HUMAN_LIMITS", "HumanLimits"), "limits"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module("." + module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -15,25 +15,35 @@ Three entry points, all fed by a :class:`bike_pin.simulation.SimulationResult`:
 Below them: :mod:`.frames` (the frame rate that keeps the wheel spin readable, the key frames,
 :func:`load_run`) and :mod:`.scene` (the URDF's visual geometry, ground, grid, trace and camera as
 meshcat commands).
-"""
-from .frames import (
-                     FPS_RANGE,
-                     MAX_FPS,
-                     MAX_FRAMES,
-                     MIN_FPS,
-                     SPEED_RANGE,
-                     SPOKE_SYMMETRY,
-                     STEP_FRACTION,
-                     choose_fps,
-                     load_run,
-                     wheel_rate_max,
-)
-from .html import HTML_SIZE_LIMIT, export_html, html_string
-from .live import TIMEOUT_RANGE, MeshcatServer, live_replay
-from .scene import GRID_COLOR, GROUND_COLOR, TRACE_COLOR
-from .screenshot import CHROMIUM_FLAGS, find_chromium, screenshot
+:mod:`.limits` holds the numbers of the options (frame rates, speeds, the wait).
 
-__all__ = ["CHROMIUM_FLAGS", "FPS_RANGE", "GRID_COLOR", "GROUND_COLOR", "HTML_SIZE_LIMIT", "MAX_FPS", "MAX_FRAMES",
-           "MIN_FPS", "SPEED_RANGE", "SPOKE_SYMMETRY", "STEP_FRACTION", "TIMEOUT_RANGE", "TRACE_COLOR",
-           "MeshcatServer", "choose_fps", "export_html", "find_chromium", "html_string", "live_replay", "load_run",
-           "screenshot", "wheel_rate_max"]
+Re-exports only, each made on first use (PEP 562): the command line's parser reads
+:mod:`.limits` without NumPy or meshcat.
+"""
+import importlib
+
+#: Public name -> the submodule that defines it (imported on first access).
+_LAZY = {
+    **dict.fromkeys(("SPOKE_SYMMETRY", "STEP_FRACTION", "choose_fps", "load_run", "wheel_rate_max"), "frames"),
+    **dict.fromkeys(("HTML_SIZE_LIMIT", "export_html", "html_string"), "html"),
+    **dict.fromkeys(("MeshcatServer", "live_replay"), "live"),
+    **dict.fromkeys(("GRID_COLOR", "GROUND_COLOR", "TRACE_COLOR"), "scene"),
+    **dict.fromkeys(("CHROMIUM_FLAGS", "find_chromium", "screenshot"), "screenshot"),
+    **dict.fromkeys(("FPS_RANGE", "MAX_FPS", "MAX_FRAMES", "MIN_FPS", "SPEED_RANGE", "TIMEOUT_RANGE"),
+                    "limits"),
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module("." + module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

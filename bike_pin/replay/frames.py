@@ -21,20 +21,12 @@ import warnings
 
 import numpy as np
 
+from .limits import MAX_FPS, MAX_FRAMES, MIN_FPS
+
 #: Angle after which a wheel's spoke cross looks the same [rad].
 SPOKE_SYMMETRY = math.pi / 2
 #: Largest wheel rotation per key frame as a fraction of :data:`SPOKE_SYMMETRY`.
 STEP_FRACTION = 1.0 / 8.0
-#: Frame-rate bounds of the replay [1/s].
-MIN_FPS = 30
-MAX_FPS = 240
-#: Most key frames one replay may have (duration / speed * fps): bounds the HTML file
-#: (about 0.3 kB a frame, so < 100 MB) and the live stream before either is produced.
-#: The longest run (1000 s) at real speed and MAX_FPS fits.
-MAX_FRAMES = 240_000
-#: Valid playback speed factors and explicit frame rates [-, 1/s].
-SPEED_RANGE = (1e-3, 1e3)
-FPS_RANGE = (1.0, 1000.0)
 
 _WHEEL_JOINTS = ("psi_r", "psi_f")
 

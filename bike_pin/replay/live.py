@@ -16,10 +16,8 @@ import time
 import numpy as np
 
 from .frames import choose_fps, wheel_rate_max
+from .limits import TIMEOUT_RANGE
 from .scene import FOLLOW_NODES, RawCommand, Scene, require_meshcat, set_property
-
-#: Valid wait for a browser [s] (exclusive lower bound): up to a day.
-TIMEOUT_RANGE = (0.0, 86400.0)
 
 _SERVER_CODE = r"""
 import sys, tornado.web

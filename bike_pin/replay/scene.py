@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from .frames import FPS_RANGE, SPEED_RANGE, check_result, choose_fps, resample, wheel_rate_max
+from .frames import check_result, choose_fps, resample, wheel_rate_max
+from .limits import FPS_RANGE, SPEED_RANGE
 
 #: Colours of the scene elements that are not part of the URDF (RGB 0..1).
 GROUND_COLOR = (0.86, 0.87, 0.84)

@@ -9,10 +9,16 @@ sweep's grid parser and :func:`bike_pin.scenarios.run` all check through these c
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ..errors import ModelError
-from ..params import ParameterError, Resistance, resolve_resistance
 from ..util.options import OptionError, Options, OptionSpec, option
+
+if TYPE_CHECKING:
+    from ..params import Resistance
+
+# the resistance's checks (bike_pin.params, which imports NumPy) are imported where an option set is
+# checked: the command line's parser builds its flags from these classes without NumPy
 
 
 class ScenarioError(OptionError, ModelError):
@@ -67,6 +73,8 @@ class RunOptions(Options):
         super().__post_init__()
         # every resistance value through the parameter layer's checks (0 or a physical range, no
         # denormals), before any work: the named set or file, and the overrides on it
+        from ..params import ParameterError, Resistance
+
         try:
             self.resistance_for(Resistance())
         except ParameterError as exc:
@@ -77,6 +85,8 @@ class RunOptions(Options):
 
         ``resistance`` (a name or a file) replaces ``own``; each override given replaces its value.
         """
+        from ..params import resolve_resistance
+
         base = own if self.resistance is None else resolve_resistance(self.resistance)
         changes = {k: getattr(self, k) for k in RESISTANCE_OVERRIDES if getattr(self, k) is not None}
         return base.replace(**changes) if changes else base
