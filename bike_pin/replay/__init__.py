@@ -22,18 +22,22 @@ Re-exports only, each made on first use (PEP 562): the command line's parser rea
 """
 import importlib
 
+# imported now (standard library only): the function ``screenshot`` shares its name with its module, and a
+# lazy import of the module would bind the module to this package's name ``screenshot``
+from .screenshot import CHROMIUM_FLAGS, find_chromium, screenshot
+
 #: Public name -> the submodule that defines it (imported on first access).
 _LAZY = {
     **dict.fromkeys(("SPOKE_SYMMETRY", "STEP_FRACTION", "choose_fps", "load_run", "wheel_rate_max"), "frames"),
     **dict.fromkeys(("HTML_SIZE_LIMIT", "export_html", "html_string"), "html"),
     **dict.fromkeys(("MeshcatServer", "live_replay"), "live"),
     **dict.fromkeys(("GRID_COLOR", "GROUND_COLOR", "TRACE_COLOR"), "scene"),
-    **dict.fromkeys(("CHROMIUM_FLAGS", "find_chromium", "screenshot"), "screenshot"),
     **dict.fromkeys(("FPS_RANGE", "MAX_FPS", "MAX_FRAMES", "MIN_FPS", "SPEED_RANGE", "TIMEOUT_RANGE"),
                     "limits"),
 }
 
-__all__ = sorted(_LAZY)
+__all__ = ["CHROMIUM_FLAGS", "find_chromium", "screenshot"]
+__all__ += sorted(_LAZY)
 
 
 def __getattr__(name):
