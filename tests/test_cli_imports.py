@@ -35,40 +35,44 @@ with open(os.environ["PROBE_OUT"], "w") as f:
 
 
 def imported(tmp_path, *argv):
-    """``(exit status, top-level modules imported, stdout)`` of ``bike-pin ARGV`` in a fresh process."""
+    """``(exit status, top-level modules imported, stdout, stderr)`` of ``bike-pin ARGV`` in a fresh process."""
     out = tmp_path / "modules.json"
     env = {**os.environ, "PROBE_ARGV": json.dumps(list(argv)), "PROBE_OUT": str(out)}
     r = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, env=env, timeout=600)
     assert out.exists(), r.stderr
     d = json.loads(out.read_text())
-    return d["code"], set(d["modules"]), r.stdout
+    return d["code"], set(d["modules"]), r.stdout, r.stderr
 
 
 def test_linearize_on_numpy_imports_its_model_and_nothing_heavy(tmp_path):
     # also the probe's own check: a command that needs NumPy and Pinocchio is seen to import them
-    code, mods, out = imported(tmp_path, "linearize", "--backend", "numpy", "--json")
-    assert code == 0 and json.loads(out)["params"] == "seed"
+    code, mods, out, err = imported(tmp_path, "linearize", "--backend", "numpy", "--json")
+    assert code == 0, err
+    assert json.loads(out)["params"] == "seed"
     assert {"numpy", "pinocchio"} <= mods
     # the exact linearization of the compiled backend differentiates with CasADi; the numpy one needs none
     assert sorted(mods & set(HEAVY)) == []
 
 
 def test_help_imports_neither_numpy_nor_pinocchio_nor_scipy(tmp_path):
-    code, mods, out = imported(tmp_path, "--help")
-    assert code == 0 and "simulate" in out and "optimize" in out
+    code, mods, out, err = imported(tmp_path, "--help")
+    assert code == 0, err
+    assert "simulate" in out and "optimize" in out
     assert sorted(mods & {"numpy", "pinocchio", "scipy", *HEAVY}) == []
 
 
 @pytest.mark.parametrize("argv", [["linearize", "--help"], ["optimize", "cruise", "--help"], ["view", "--help"]])
 def test_a_command_help_imports_nothing_heavy(tmp_path, argv):
-    code, mods, out = imported(tmp_path, *argv)
-    assert code == 0 and "usage: bike-pin" in out
+    code, mods, out, err = imported(tmp_path, *argv)
+    assert code == 0, err
+    assert "usage: bike-pin" in out
     assert sorted(mods & {"numpy", "pinocchio", "scipy", *HEAVY}) == []
 
 
 def test_urdf_imports_no_pinocchio_and_nothing_heavy(tmp_path):
-    code, mods, out = imported(tmp_path, "urdf")
-    assert code == 0 and out.startswith("<?xml") and "<robot" in out
+    code, mods, out, err = imported(tmp_path, "urdf")
+    assert code == 0, err
+    assert out.startswith("<?xml") and "<robot" in out
     assert sorted(mods & {"pinocchio", "scipy", *HEAVY}) == []
 
 
@@ -76,8 +80,39 @@ def test_urdf_imports_no_pinocchio_and_nothing_heavy(tmp_path):
 def test_a_compiled_propulsion_run_imports_no_scipy_sympy_casadi_or_plotting(tmp_path):
     argv = ("simulate", "propulsion", "--json")
     imported(tmp_path, *argv)  # the first fills the design cache (when it is cold)
-    code, mods, out = imported(tmp_path, *argv)
-    assert code == 0 and json.loads(out)["status"] == "finished"
+    code, mods, out, err = imported(tmp_path, *argv)
+    assert code == 0, err
+    assert json.loads(out)["status"] == "finished"
     # the run went through the compiled loop (bike_pin.compiled.loop's extension, "_bp_loop_<key>")
     assert any(m.startswith("_bp_loop_") for m in mods), sorted(m for m in mods if m.startswith("_bp"))
     assert sorted(mods & {"scipy", *HEAVY}) == []
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "propulsion", "--duration", "5", "--json"],
+    ["linearize", "--speed", "4.6"],
+    ["urdf", "--params", "meijaard2007"],
+    ["optimize", "cruise", "--speed", "3"],
+    ["sweep", "free", "--grid", "speed=4:5:1", "--out", "x"],
+])
+def test_the_parser_of_the_command_that_runs_parses_as_the_whole_one(argv):
+    from bike_pin.cli.parser import build_parser, command_of
+
+    def parsed(parser):
+        d = vars(parser.parse_args(argv))
+        return {k: (getattr(v, "__name__", v) if callable(v) else v) for k, v in d.items()}
+
+    assert command_of(argv) == argv[0]
+    one, whole = build_parser(commands=(argv[0],)), build_parser()
+    assert parsed(one) == parsed(whole)
+    # the help of the command, and of bike-pin itself, are the whole parser's
+    sub = {p: next(a for a in p._actions if a.dest == "command").choices for p in (one, whole)}
+    assert sub[one][argv[0]].format_help() == sub[whole][argv[0]].format_help()
+    assert build_parser(commands=()).format_help() == whole.format_help()
+
+
+def test_a_word_that_is_no_command_names_none():
+    from bike_pin.cli.parser import COMMAND_NAMES, command_of
+
+    assert command_of(["-h"]) is None and command_of([]) is None and command_of(["simulat", "x"]) is None
+    assert "simulate" in COMMAND_NAMES and "optimize-docs" in COMMAND_NAMES

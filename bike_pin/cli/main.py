@@ -13,7 +13,7 @@ import sys
 import warnings
 
 from .common import parse_speeds
-from .parser import build_parser
+from .parser import build_parser, command_of
 from .status import EXIT_EVENT, EXIT_FAILED, EXIT_OK, EXIT_SIGINT, EXIT_SIGTERM, EXIT_USAGE, CLIError, exit_status
 
 __all__ = ["EXIT_EVENT", "EXIT_FAILED", "EXIT_OK", "EXIT_SIGINT", "EXIT_SIGTERM", "EXIT_USAGE", "CLIError",
@@ -80,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv) -> int:
     # figures are files here: matplotlib (imported only by the commands that plot) without a display
     os.environ.setdefault("MPLBACKEND", "Agg")
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(commands=(command_of(argv),))  # the flags of the command that runs, no other's
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # -h (0) or a usage error (2, its one line already on stderr): a status as any other

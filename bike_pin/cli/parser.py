@@ -1,6 +1,6 @@
 """The ``bike-pin`` argument parser: one small function per command, called in order by :func:`build_parser`.
 
-Each ``add_<command>(sub)`` declares a command's arguments and sets its ``func`` (a ``cmd_*`` of
+Each ``add_<command>(sp)`` declares a command's arguments on its parser and sets its ``func`` (a ``cmd_*`` of
 :mod:`bike_pin.cli.commands`), wrapped so that ``--backend`` holds for every model it builds and,
 for the optimizer, so that its outputs are checked before any work.
 """
@@ -120,8 +120,7 @@ def checked_outputs(cmd):
 
 # ---------------------------------------------------------------------------
 # one function per command, in the order of `bike-pin -h`
-def add_linearize(sub) -> None:
-    sp = sub.add_parser("linearize", help="Eq. 10 matrices about upright motion at one speed")
+def add_linearize(sp) -> None:
     params_arg(sp)
     sp.add_argument("--speed", type=number(-SPEED_LIMIT, SPEED_LIMIT, unit="m/s"), default=0.0,
                     help=f"forward speed [m/s], within +-{SPEED_LIMIT:g} (default: %(default)s)")
@@ -130,8 +129,7 @@ def add_linearize(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_linearize))
 
 
-def add_stability(sub) -> None:
-    sp = sub.add_parser("stability", help="eigenvalues against speed and stable intervals")
+def add_stability(sp) -> None:
     params_arg(sp)
     sp.add_argument("--speeds", default="0:10:0.01",
                     help=f"A:B:STEP or one value [m/s], within +-{SPEED_LIMIT:g}, at most 1000001 points "
@@ -146,8 +144,7 @@ def add_stability(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_stability))
 
 
-def add_simulate(sub) -> None:
-    sp = sub.add_parser("simulate", help="run a scenario (free, propulsion, circle, lane-change, cruise)")
+def add_simulate(sp) -> None:
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change | cruise")
     params_arg(sp, default=None)
     add_scenario_arguments(sp)
@@ -163,17 +160,15 @@ def add_simulate(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_simulate))
 
 
-def add_urdf(sub) -> None:
-    sp = sub.add_parser("urdf", help="print or write the URDF of a parameter set")
+def add_urdf(sp) -> None:
     params_arg(sp)
     sp.add_argument("--out", help="file to write")
     sp.set_defaults(func=cmd_urdf)
 
 
-def add_view(sub) -> None:
+def add_view(sp) -> None:
     from ..replay.limits import FPS_RANGE, MAX_FRAMES, SPEED_RANGE, TIMEOUT_RANGE
 
-    sp = sub.add_parser("view", help="replay a saved run in the browser (meshcat) or export HTML")
     sp.add_argument("run", help="a .npz written by `simulate --out`")
     sp.add_argument("--html", help="write a self-contained HTML file instead of serving")
     sp.add_argument("--speed", type=number(*SPEED_RANGE), default=1.0,
@@ -191,16 +186,14 @@ def add_view(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_view))
 
 
-def add_demo(sub) -> None:
-    sp = sub.add_parser("demo", help="the main job: propulsion from rest, figure, saved run, replay")
+def add_demo(sp) -> None:
     sp.add_argument("--out", default="out/demo", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--quiet", action="store_true")
     backend_arg(sp)
     sp.set_defaults(func=uses_backend(cmd_demo))
 
 
-def add_sensitivity(sub) -> None:
-    sp = sub.add_parser("sensitivity", help="propulsion outcome, one gait setting varied at a time")
+def add_sensitivity(sp) -> None:
     params_arg(sp)
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true")
@@ -208,9 +201,7 @@ def add_sensitivity(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_sensitivity))
 
 
-def add_sweep(sub) -> None:
-    sp = sub.add_parser("sweep", help="run a scenario over a grid or Latin-hypercube samples of its options, "
-                                      "on a Dask cluster; resumable Parquet table")
+def add_sweep(sp) -> None:
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change | cruise")
     sp.add_argument("--params", action="append",
                     help="parameter set (preset, TOML file or bicycleparameters:NAME[+RIDER]); repeat for several "
@@ -238,8 +229,7 @@ def add_sweep(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_sweep), resolves_own_params=True)
 
 
-def add_gait_maps(sub) -> None:
-    sp = sub.add_parser("gait-maps", help="regenerate docs/gait_maps.md and its figures (sweeps on Dask)")
+def add_gait_maps(sp) -> None:
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     # the maps' own settings: the fields of GaitMapsOptions (their ranges, units, help and defaults)
     add_options_arguments(sp, GaitMapsOptions, ("resolution", "workers", "scheduler", "cache"))
@@ -252,8 +242,7 @@ def add_gait_maps(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_gait_maps), resolves_own_params=True)
 
 
-def add_steady_docs(sub) -> None:
-    sp = sub.add_parser("steady-docs", help="regenerate docs/steady_gaits.md and its figures (cruise sweeps on Dask)")
+def add_steady_docs(sp) -> None:
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     # the study's own settings: the fields of SteadyGaitsOptions (their ranges, units, help and defaults)
     add_options_arguments(sp, SteadyGaitsOptions, ("resolution", "workers", "scheduler", "cache", "small",
@@ -267,17 +256,14 @@ def add_steady_docs(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_steady_docs), resolves_own_params=True)
 
 
-def add_compare_bicycles(sub) -> None:
-    sp = sub.add_parser("compare-bicycles",
-                        help="every bicycle shipped with bicycleparameters: bike_pin's linear model beside its own")
+def add_compare_bicycles(sp) -> None:
     sp.add_argument("--out", default=None,
                     help="write DIR/bicycles.md (e.g. --out docs; DIR created if missing); else print it")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_compare_bicycles)
 
 
-def add_optimize(sub) -> None:
-    sp = sub.add_parser("optimize", help="optimal steering gait (trajectory optimization, IPOPT), proved by simulation")
+def add_optimize(sp) -> None:
     problems = sp.add_subparsers(dest="scenario", metavar="{propulsion,cruise}", required=True)
     pp = problems.add_parser("propulsion", help="the fastest gait from the propulsion scenario's initial state")
     optimize_cmd.add_arguments(pp, params_arg)
@@ -290,8 +276,7 @@ def add_optimize(sub) -> None:
     pc.set_defaults(func=uses_backend(checked_outputs(optimize_cruise_cmd.cmd_optimize_cruise)))
 
 
-def add_optimize_docs(sub) -> None:
-    sp = sub.add_parser("optimize-docs", help="regenerate docs/optimal_gait.md (two torque-limit settings)")
+def add_optimize_docs(sp) -> None:
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--nodes", type=number(*NODES_RANGE, integer=True), default=300,
                     help=f"collocation intervals, {NODES_RANGE[0]} to {NODES_RANGE[1]} (default: %(default)s); "
@@ -301,8 +286,7 @@ def add_optimize_docs(sub) -> None:
     sp.set_defaults(func=uses_backend(checked_outputs(optimize_cmd.cmd_optimize_docs)))
 
 
-def add_reproduce(sub) -> None:
-    sp = sub.add_parser("reproduce", help="regenerate the seed's figures and docs/reproduction.md")
+def add_reproduce(sp) -> None:
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--readme", help="also refresh the validation table of this existing README "
                                      "(checked before any work)")
@@ -311,18 +295,50 @@ def add_reproduce(sub) -> None:
     sp.set_defaults(func=uses_backend(cmd_reproduce))
 
 
-#: The commands of ``bike-pin -h``, in its order.
-COMMANDS = (add_linearize, add_stability, add_simulate, add_urdf, add_view, add_demo, add_sensitivity, add_sweep,
-            add_gait_maps, add_steady_docs, add_compare_bicycles, add_optimize, add_optimize_docs, add_reproduce)
+#: The commands of ``bike-pin -h``, in its order: name, the help line ``-h`` lists, and the function that
+#: declares its arguments on its parser.
+COMMANDS = (
+    ("linearize", "Eq. 10 matrices about upright motion at one speed", add_linearize),
+    ("stability", "eigenvalues against speed and stable intervals", add_stability),
+    ("simulate", "run a scenario (free, propulsion, circle, lane-change, cruise)", add_simulate),
+    ("urdf", "print or write the URDF of a parameter set", add_urdf),
+    ("view", "replay a saved run in the browser (meshcat) or export HTML", add_view),
+    ("demo", "the main job: propulsion from rest, figure, saved run, replay", add_demo),
+    ("sensitivity", "propulsion outcome, one gait setting varied at a time", add_sensitivity),
+    ("sweep", "run a scenario over a grid or Latin-hypercube samples of its options, on a Dask cluster; "
+              "resumable Parquet table", add_sweep),
+    ("gait-maps", "regenerate docs/gait_maps.md and its figures (sweeps on Dask)", add_gait_maps),
+    ("steady-docs", "regenerate docs/steady_gaits.md and its figures (cruise sweeps on Dask)", add_steady_docs),
+    ("compare-bicycles", "every bicycle shipped with bicycleparameters: bike_pin's linear model beside "
+                         "its own", add_compare_bicycles),
+    ("optimize", "optimal steering gait (trajectory optimization, IPOPT), proved by simulation", add_optimize),
+    ("optimize-docs", "regenerate docs/optimal_gait.md (two torque-limit settings)", add_optimize_docs),
+    ("reproduce", "regenerate the seed's figures and docs/reproduction.md", add_reproduce),
+)
+#: The names of the commands, in the order of ``bike-pin -h``.
+COMMAND_NAMES = tuple(name for name, _, _ in COMMANDS)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of ``bike-pin``: every command of :data:`COMMANDS`."""
+def command_of(argv) -> str | None:
+    """The command ``argv`` names (its first word, when a command), else None (``-h``, a typo, nothing)."""
+    return argv[0] if argv and argv[0] in COMMAND_NAMES else None
+
+
+def build_parser(commands=None) -> argparse.ArgumentParser:
+    """The parser of ``bike-pin``: every command of :data:`COMMANDS`.
+
+    ``commands`` (names): declare only these commands' arguments, the others by name and help line
+    (what ``bike-pin -h`` lists, and what a mistyped command is told); :func:`bike_pin.cli.main`
+    passes the one command it runs (none for ``bike-pin -h``), so a process pays for one
+    command's flags only.  Default: every command whole.
+    """
     p = _Parser(
         prog="bike-pin",
         description="bike_pin: a bicycle with a leaning rider, propelled by steering alone "
                     "(after 'Biking Without Pedaling').")
     sub = p.add_subparsers(dest="command", required=True)
-    for add in COMMANDS:
-        add(sub)
+    for name, help_line, add in COMMANDS:
+        sp = sub.add_parser(name, help=help_line)
+        if commands is None or name in commands:
+            add(sp)
     return p
