@@ -116,3 +116,14 @@ def test_a_word_that_is_no_command_names_none():
 
     assert command_of(["-h"]) is None and command_of([]) is None and command_of(["simulat", "x"]) is None
     assert "simulate" in COMMAND_NAMES and "optimize-docs" in COMMAND_NAMES
+
+
+def test_the_toolchain_reads_casadis_version_as_importlib_metadata_does_without_either_import():
+    probe = ("import json, sys; from bike_pin.compiled import build; where, version = build.casadi_location(); "
+             "before = sorted({'casadi', 'importlib.metadata'} & set(sys.modules)); import importlib.metadata; "
+             "print(json.dumps([str(where), version, importlib.metadata.version('casadi'), before]))")
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    where, version, expected, before = json.loads(r.stdout)
+    assert version == expected and before == []
+    assert os.path.isfile(os.path.join(where, "__init__.py"))

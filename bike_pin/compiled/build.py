@@ -126,7 +126,7 @@ def toolchain() -> Toolchain:
         raise CompilerNotFoundError(f"C++ compiler {path!r} does not run: {out.stderr.strip()[:200]}")
     import pinocchio
 
-    casadi_dir, casadi_version = _casadi_location()
+    casadi_dir, casadi_version = casadi_location()
     pin_root = _find_up(pinocchio.__file__, "include/pinocchio/autodiff/casadi.hpp")
     if pin_root is None:
         raise BuildError("Pinocchio's C++ headers (pinocchio/autodiff/casadi.hpp) are not installed "
@@ -146,24 +146,51 @@ def toolchain() -> Toolchain:
     return tc
 
 
-def _casadi_location() -> tuple[Path, str]:
+def casadi_location() -> tuple[Path, str]:
     """CasADi's package directory and version, found without importing it.
 
     A run that loads its builds never needs CasADi itself, whose import costs a few tenths of a second.
+    The version is the ``Version:`` field of the ``METADATA`` of the one ``casadi-*.dist-info``
+    directory beside the package, what :func:`importlib.metadata.version` returns, read without
+    importing :mod:`importlib.metadata` (tens of milliseconds, more than the rest of the toolchain's
+    look-up); with none or several there, that function is asked.
     """
-    import importlib.metadata
     import importlib.util
 
     try:
         spec = importlib.util.find_spec("casadi")
         locations = list(spec.submodule_search_locations or []) if spec is not None else []
-        if locations:
-            return Path(locations[0]).resolve(), importlib.metadata.version("casadi")
-    except (ImportError, ValueError, importlib.metadata.PackageNotFoundError):
-        pass
+    except (ImportError, ValueError):
+        locations = []
+    if locations:
+        where = Path(locations[0]).resolve()
+        infos = list(where.parent.glob("casadi-*.dist-info"))
+        version = _metadata_version(infos[0] / "METADATA") if len(infos) == 1 else None
+        if version:
+            return where, version
+        import importlib.metadata
+
+        try:
+            return where, importlib.metadata.version("casadi")
+        except importlib.metadata.PackageNotFoundError:
+            pass
     import casadi  # not a regular installed package: ask the module itself
 
     return Path(casadi.__file__).resolve().parent, casadi.__version__
+
+
+def _metadata_version(path: Path) -> str | None:
+    """The ``Version:`` field of a distribution's ``METADATA`` file (its header), or None."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            for line in f:
+                if not line.strip():  # the end of the header
+                    break
+                if line.startswith("Version:"):
+                    return line[len("Version:"):].strip() or None
+    except (OSError, UnicodeDecodeError):
+        pass
+    return None
 
 
 def _source(name: str) -> bytes:
