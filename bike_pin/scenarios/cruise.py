@@ -25,7 +25,7 @@ ends at ``duration`` with ``steady: false`` and a ``steady_reason``.
 **The rider's limits.**  The torque limits, ``friction`` (``skid``) and ``lift_off`` apply as in
 ``propulsion``; with ``human_limits`` on (the default here) the lean stop, the rate limits
 (:func:`bike_pin.control.limit_human`) and the power limit (a cycle's mean positive power above
-:attr:`bike_pin.control.HumanLimits.power`, or ``max_mean_power``, ends the run with status
+:attr:`bike_pin.params.limits.HumanLimits.power`, or ``max_mean_power``, ends the run with status
 ``power_limit``) apply.
 """
 from __future__ import annotations

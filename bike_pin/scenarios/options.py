@@ -131,7 +131,7 @@ class SteeringOptions(RunOptions):
         """``max_steer_torque``, ``max_lean_torque`` [N m] (None: no limit).
 
         With ``human_limits`` on, a limit not given is the person's
-        (:data:`bike_pin.control.HUMAN_LIMITS`, 50 and 150 N m): the one set of human limits
+        (:data:`bike_pin.params.limits.HUMAN_LIMITS`, 50 and 150 N m): the one set of human limits
         (torques, rates, lean range, power) applies whole.
         """
         steer, lean = self.max_steer_torque, self.max_lean_torque

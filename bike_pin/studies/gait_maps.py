@@ -19,7 +19,7 @@ from .gait_map_options import DEFAULT_CACHE, GaitMapsOptions
 from .sweeps.options import SweepError
 from .sweeps.spec import clean_grid_value, option_default
 
-#: Human-scale torque limits [N m]: the package's one set (:data:`bike_pin.control.limits.HUMAN_LIMITS`,
+#: Human-scale torque limits [N m]: the package's one set (:data:`bike_pin.params.limits.HUMAN_LIMITS`,
 #: whose docstring gives the justification), as the scenarios' ``max_steer_torque``, ``max_lean_torque``.
 HUMAN_TORQUES = HUMAN_LIMITS.options()
 HUMAN_LIMITS_TEXT = (

@@ -34,7 +34,7 @@ FREQUENCY = (0.5, 2.5)
 ROAD = "road"
 DURATION = 150.0
 #: The two limit settings: the package's human limits (torques, rates, lean range, power: one set,
-#: :data:`bike_pin.control.limits.HUMAN_LIMITS`) on, or every limit off.
+#: :data:`bike_pin.params.limits.HUMAN_LIMITS`) on, or every limit off.
 LIMITED = {"human_limits": "on", **HUMAN_LIMITS.options()}
 UNLIMITED = {"human_limits": "off"}
 #: Amplitudes of the scaling lines [rad] (geometric, ratio sqrt 2, from small to the maps' middle) and their
