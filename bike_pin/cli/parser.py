@@ -11,19 +11,8 @@ import functools
 import os
 import re
 
-from ..studies.gait_map_options import GaitMapsOptions
-from ..studies.steady_gait_options import SteadyGaitsOptions
-from ..studies.sweeps.options import SweepOptions
 from ..util.files import Outputs
 from ..util.ranges import NODES_RANGE, SPEED_LIMIT, number
-from .commands import optimize as optimize_cmd
-from .commands import optimize_cruise as optimize_cruise_cmd
-from .commands.demo import cmd_demo
-from .commands.model import cmd_linearize, cmd_stability, cmd_urdf
-from .commands.reports import cmd_compare_bicycles, cmd_reproduce
-from .commands.simulate import cmd_simulate
-from .commands.studies import cmd_gait_maps, cmd_sensitivity, cmd_steady_docs, cmd_sweep
-from .commands.view import cmd_view
 from .common import checked_png
 from .options import add_options_arguments, add_scenario_arguments
 from .status import EXIT_USAGE
@@ -121,6 +110,8 @@ def checked_outputs(cmd):
 # ---------------------------------------------------------------------------
 # one function per command, in the order of `bike-pin -h`
 def add_linearize(sp) -> None:
+    from .commands.model import cmd_linearize
+
     params_arg(sp)
     sp.add_argument("--speed", type=number(-SPEED_LIMIT, SPEED_LIMIT, unit="m/s"), default=0.0,
                     help=f"forward speed [m/s], within +-{SPEED_LIMIT:g} (default: %(default)s)")
@@ -130,6 +121,8 @@ def add_linearize(sp) -> None:
 
 
 def add_stability(sp) -> None:
+    from .commands.model import cmd_stability
+
     params_arg(sp)
     sp.add_argument("--speeds", default="0:10:0.01",
                     help=f"A:B:STEP or one value [m/s], within +-{SPEED_LIMIT:g}, at most 1000001 points "
@@ -145,6 +138,8 @@ def add_stability(sp) -> None:
 
 
 def add_simulate(sp) -> None:
+    from .commands.simulate import cmd_simulate
+
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change | cruise")
     params_arg(sp, default=None)
     add_scenario_arguments(sp)
@@ -161,6 +156,8 @@ def add_simulate(sp) -> None:
 
 
 def add_urdf(sp) -> None:
+    from .commands.model import cmd_urdf
+
     params_arg(sp)
     sp.add_argument("--out", help="file to write")
     sp.set_defaults(func=cmd_urdf)
@@ -168,6 +165,7 @@ def add_urdf(sp) -> None:
 
 def add_view(sp) -> None:
     from ..replay.limits import FPS_RANGE, MAX_FRAMES, SPEED_RANGE, TIMEOUT_RANGE
+    from .commands.view import cmd_view
 
     sp.add_argument("run", help="a .npz written by `simulate --out`")
     sp.add_argument("--html", help="write a self-contained HTML file instead of serving")
@@ -187,6 +185,8 @@ def add_view(sp) -> None:
 
 
 def add_demo(sp) -> None:
+    from .commands.demo import cmd_demo
+
     sp.add_argument("--out", default="out/demo", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--quiet", action="store_true")
     backend_arg(sp)
@@ -194,6 +194,8 @@ def add_demo(sp) -> None:
 
 
 def add_sensitivity(sp) -> None:
+    from .commands.studies import cmd_sensitivity
+
     params_arg(sp)
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--quiet", action="store_true")
@@ -202,6 +204,9 @@ def add_sensitivity(sp) -> None:
 
 
 def add_sweep(sp) -> None:
+    from ..studies.sweeps.options import SweepOptions
+    from .commands.studies import cmd_sweep
+
     sp.add_argument("scenario", help="free | propulsion | circle | lane-change | cruise")
     sp.add_argument("--params", action="append",
                     help="parameter set (preset, TOML file or bicycleparameters:NAME[+RIDER]); repeat for several "
@@ -230,6 +235,9 @@ def add_sweep(sp) -> None:
 
 
 def add_gait_maps(sp) -> None:
+    from ..studies.gait_map_options import GaitMapsOptions
+    from .commands.studies import cmd_gait_maps
+
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     # the maps' own settings: the fields of GaitMapsOptions (their ranges, units, help and defaults)
     add_options_arguments(sp, GaitMapsOptions, ("resolution", "workers", "scheduler", "cache"))
@@ -243,6 +251,9 @@ def add_gait_maps(sp) -> None:
 
 
 def add_steady_docs(sp) -> None:
+    from ..studies.steady_gait_options import SteadyGaitsOptions
+    from .commands.studies import cmd_steady_docs
+
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     # the study's own settings: the fields of SteadyGaitsOptions (their ranges, units, help and defaults)
     add_options_arguments(sp, SteadyGaitsOptions, ("resolution", "workers", "scheduler", "cache", "small",
@@ -257,6 +268,8 @@ def add_steady_docs(sp) -> None:
 
 
 def add_compare_bicycles(sp) -> None:
+    from .commands.reports import cmd_compare_bicycles
+
     sp.add_argument("--out", default=None,
                     help="write DIR/bicycles.md (e.g. --out docs; DIR created if missing); else print it")
     sp.add_argument("--json", action="store_true")
@@ -264,6 +277,9 @@ def add_compare_bicycles(sp) -> None:
 
 
 def add_optimize(sp) -> None:
+    from .commands import optimize as optimize_cmd
+    from .commands import optimize_cruise as optimize_cruise_cmd
+
     problems = sp.add_subparsers(dest="scenario", metavar="{propulsion,cruise}", required=True)
     pp = problems.add_parser("propulsion", help="the fastest gait from the propulsion scenario's initial state")
     optimize_cmd.add_arguments(pp, params_arg)
@@ -277,6 +293,8 @@ def add_optimize(sp) -> None:
 
 
 def add_optimize_docs(sp) -> None:
+    from .commands import optimize as optimize_cmd
+
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--nodes", type=number(*NODES_RANGE, integer=True), default=300,
                     help=f"collocation intervals, {NODES_RANGE[0]} to {NODES_RANGE[1]} (default: %(default)s); "
@@ -287,6 +305,8 @@ def add_optimize_docs(sp) -> None:
 
 
 def add_reproduce(sp) -> None:
+    from .commands.reports import cmd_reproduce
+
     sp.add_argument("--out", default="docs", help="output directory, created if missing (default: %(default)s)")
     sp.add_argument("--readme", help="also refresh the validation table of this existing README "
                                      "(checked before any work)")
