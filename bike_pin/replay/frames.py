@@ -21,7 +21,9 @@ import warnings
 
 import numpy as np
 
+from .limits import FPS_RANGE as FPS_RANGE  # re-exported: defined in .limits (the parser reads them there)
 from .limits import MAX_FPS, MAX_FRAMES, MIN_FPS
+from .limits import SPEED_RANGE as SPEED_RANGE
 
 #: Angle after which a wheel's spoke cross looks the same [rad].
 SPOKE_SYMMETRY = math.pi / 2
