@@ -12,18 +12,28 @@ constant.  One generated backend therefore serves every parameter set with
 the same *structure* (joint tree, index maps and constant entries): the
 structure text is the key of the build, the numeric vector ``p`` is filled
 at load time.
+
+Which entries vary is a pure function of the parameter set, the model's numbers and the code that
+builds the model from the parameters; it is kept in ``<cache_dir>/spec/`` (beside the compiled
+builds, :func:`bike_pin.compiled.build.cache_dir`), keyed by all of them (:func:`varying_key`), so a
+new process does not rebuild the two perturbed models (tens of milliseconds of a command-line run's
+start, issue 23).  The physics never depends on the cache: an entry only decides which numbers are
+constants of the generated code, and the values of those constants are part of the build's key.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..kinematics import DEPENDENT_CONFIG
 from ..model import BicycleModel, ModelError
 from ..params import RESISTANCE_VECTOR, BicycleParams, ParameterError, ParameterWarning, params_from_dict
+from ..util.files import OutputPathError, atomic_write
 
 #: Pinocchio joint short names -> the generator's joint codes.
 _JOINT_CODES = {"JointModelPX": "PX", "JointModelPY": "PY", "JointModelPZ": "PZ",
@@ -37,6 +47,12 @@ CLOSURE_FRAMES = ("front_axle_R", "front_hub")
 RESISTANCE_BODIES = ("x_r", "x_f", "psi_r", "gamma", "delta", "psi_f")
 #: Relative size of the parameter perturbations that reveal which numbers vary.
 _PERTURBATION = 1e-4
+#: Format of an entry of the cache of which numbers vary (bump when its layout or meaning changes).
+VARYING_FORMAT = 1
+#: The package sources (relative to the package root; folders taken whole) that map parameters to the
+#: model's numbers: a change of any gives new keys.
+VARYING_SOURCES = ("params", "model", "compiled/spec.py")
+_SOURCES_DIGEST: list[str] = []
 
 
 class UnsupportedModelError(ModelError):
@@ -143,6 +159,76 @@ def _scaled(params: BicycleParams, seed: int, sign: float) -> BicycleParams:
         return params_from_dict(walk(table), name=params.name)
 
 
+def sources_digest() -> str:
+    """SHA-256 of the sources in :data:`VARYING_SOURCES` (read once per process)."""
+    if not _SOURCES_DIGEST:
+        root = Path(__file__).resolve().parents[1]
+        h = hashlib.sha256()
+        for rel in VARYING_SOURCES:
+            path = root / rel
+            for f in [path] if path.is_file() else sorted(path.rglob("*.py")):
+                h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+        _SOURCES_DIGEST.append(h.hexdigest())
+    return _SOURCES_DIGEST[0]
+
+
+def varying_key(model: BicycleModel, tokens: list[str], base: list[float]) -> str:
+    """The key of which of the numbers ``base`` of ``model`` vary: the parameter set, the numbers, the code.
+
+    The parameter set's table (its name and resistance left out: neither is a number of the model),
+    the joint tree's tokens and numbers (``repr``: the same doubles), Pinocchio's version and
+    :func:`sources_digest`.
+    """
+    import pinocchio
+
+    table = model.params.to_dict()
+    table.pop("name", None)
+    table.pop("resistance", None)
+    text = json.dumps([VARYING_FORMAT, table, tokens, [repr(float(x)) for x in base], pinocchio.__version__,
+                       sources_digest()], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def perturbed_varying(model: BicycleModel, tokens: list[str], base: list[float], build_numpy_model) -> np.ndarray:
+    """Which entries of ``base`` change when the parameters do: two seeded perturbations, rebuilt."""
+    varying = np.zeros(len(base), bool)
+    for seed in (1, 2):
+        t2, other = _tree_numbers(build_numpy_model(_perturbed(model.params, seed)))
+        if t2 != tokens or len(other) != len(base):
+            raise UnsupportedModelError("the joint tree changes with the parameter values")
+        varying |= np.asarray(other) != np.asarray(base)
+    return varying
+
+
+def varying_numbers(model: BicycleModel, tokens: list[str], base: list[float], build_numpy_model) -> np.ndarray:
+    """:func:`perturbed_varying`, read back from ``<cache_dir>/spec/`` when it was found before.
+
+    An entry that cannot be read, or is not one for this key, is found again and rewritten; a cache
+    directory that cannot be written leaves the value in this process only.
+    """
+    from .build import cache_dir
+
+    key = varying_key(model, tokens, base)
+    path = cache_dir() / "spec" / f"varying-{key[:32]}.json"
+    try:
+        doc = json.loads(path.read_text())
+        mask = doc["varying"]
+        if (doc.get("format") == VARYING_FORMAT and doc.get("key") == key and isinstance(mask, list)
+                and len(mask) == len(base) and all(isinstance(x, bool) for x in mask)):
+            return np.array(mask, bool)
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    varying = perturbed_varying(model, tokens, base, build_numpy_model)
+    text = json.dumps({"format": VARYING_FORMAT, "key": key, "varying": [bool(x) for x in varying]})
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, lambda f: f.write(text.encode()))
+    except (OSError, OutputPathError):
+        pass
+    return varying
+
+
+
 def model_spec(model: BicycleModel, build_numpy_model) -> ModelSpec:
     """The generator's specification of ``model`` and its numeric parameter vector.
 
@@ -153,12 +239,7 @@ def model_spec(model: BicycleModel, build_numpy_model) -> ModelSpec:
         Builds a model without a compiled backend (for the perturbed parameters).
     """
     tokens, base = _tree_numbers(model)
-    varying = np.zeros(len(base), bool)
-    for seed in (1, 2):
-        t2, other = _tree_numbers(build_numpy_model(_perturbed(model.params, seed)))
-        if t2 != tokens or len(other) != len(base):
-            raise UnsupportedModelError("the joint tree changes with the parameter values")
-        varying |= np.asarray(other) != np.asarray(base)
+    varying = varying_numbers(model, tokens, base, build_numpy_model)
     refs: list[str] = []
     p: list[float] = []
     for value, var in zip(base, varying):
