@@ -73,6 +73,7 @@ SLOW_TESTS = {
     "test_proof_meets_its_tolerances",
     "test_the_optimal_gait_section_prints_its_solve_against_both_sinusoids_or_says_it_did_not_converge",
     "test_cli_json_and_exit_status", "test_friction_limit_binds_at_every_point",
+    "test_full_dissipation_page_is_current",
 }
 
 

@@ -102,3 +102,42 @@ def test_full_reproduction_is_current(tmp_path):
     new = normalized((tmp_path / "reproduction.md").read_text())
     assert new == normalized((ROOT / "docs" / "reproduction.md").read_text()), \
         "docs/reproduction.md is stale: run `make reproduce`"
+
+
+def test_dissipation_model_section_is_current():
+    """docs/dissipation.md shows the resistance docstrings as they are now, their formulas as math."""
+    from bike_pin.reports.dissipation import section_model
+
+    section = section_model()
+    doc = (ROOT / "docs" / "dissipation.md").read_text()
+    assert section in doc, "docs/dissipation.md is stale: run `python -m bike_pin.reports.dissipation --out docs`"
+    # the three docstrings are in it, as MyST math and code, not as reStructuredText
+    for heading in ("## The model and its sources", "## The generalized forces", "## The normal forces"):
+        assert heading in section
+    assert section.count("$$") >= 2 * 8 and r"\tanh" in section and r"\varepsilon_r" in section
+    for raw in (":mod:", ":math:", ".. math::", "``", "forcesare"):
+        assert raw not in doc, f"{raw!r} in docs/dissipation.md"
+
+
+def test_rst_to_myst_writes_math_and_rejects_what_it_cannot_show():
+    from bike_pin.reports.dissipation import rst_to_myst
+
+    text = "A :math:`x_i` and :mod:`a.b` and :class:`~a.b.C`, ``code``:\n\n  .. math::\n\n     y = 1\n" \
+           "     + 2\n\n  After."
+    with pytest.raises(ValueError, match="begins like a list item"):
+        rst_to_myst(text)
+    text = text.replace("     + 2", "     z = 2")
+    assert rst_to_myst(text) == "A $x_i$ and `a.b` and `C`, `code`:\n\n  $$\n  y = 1\n  z = 2\n  $$\n\n  After."
+    for bad, match in (("a literal block::\n\n   x", "cannot show"), (".. note:: x", "cannot show"),
+                       ("costs $5", "would start math"), (".. math::\n\nafter", "empty math block")):
+        with pytest.raises(ValueError, match=match):
+            rst_to_myst(bad)
+
+
+@pytest.mark.slow
+def test_full_dissipation_page_is_current():
+    """`python -m bike_pin.reports.dissipation` regenerates docs/dissipation.md (its simulations, ~20 s)."""
+    from bike_pin.reports.dissipation import markdown
+
+    assert normalized(markdown()) == normalized((ROOT / "docs" / "dissipation.md").read_text()), \
+        "docs/dissipation.md is stale: run `python -m bike_pin.reports.dissipation --out docs`"

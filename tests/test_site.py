@@ -33,6 +33,8 @@ INDEX = "index.html"
 GALLERY = "site/gallery/plot_01_bicycle_eigenvalues.html"
 API = "site/api/linear.html"
 PHYSICS = "site/physics.html"
+#: The generated resistance page: its equations are the docstrings' math (``bike_pin.reports.dissipation``).
+DISSIPATION = "dissipation.html"
 #: Hosts Chromium itself calls in the background (clock, accounts, new-tab data), not the page.
 BROWSER_OWN_HOSTS = re.compile(r"(^|\.)(google\.com|gvt1\.com|gstatic\.com)$")
 #: Every host name resolves to nothing: a page that needed the network would render incomplete.
@@ -167,4 +169,17 @@ def test_math_is_rendered_by_the_local_mathjax(site, tmp_path):
     n = page["dom"].count("<mjx-container")
     assert n >= 20, f"{n} rendered formulas on the physics page"
     assert "\\tilde M" not in re.sub(r"<mjx-assistive-mml.*?</mjx-assistive-mml>", "", page["dom"], flags=re.S)
+    assert not page_requests(page["urls"]), page_requests(page["urls"])
+
+
+def test_resistance_equations_are_rendered(site, tmp_path):
+    """The generated dissipation page's formulas (MyST math from the docstrings) typeset without error."""
+    page = open_page(site, DISSIPATION, tmp_path)
+    dom = page["dom"]
+    n = dom.count("<mjx-container")
+    assert n >= 60, f"{n} rendered formulas on the dissipation page"
+    assert "<mjx-merror" not in dom and "data-mjx-error" not in dom, "a formula failed to typeset"
+    text = re.sub(r"<mjx-assistive-mml.*?</mjx-assistive-mml>", "", dom, flags=re.S)
+    for raw in ("\\varepsilon", "\\tanh", ":math:", ":mod:", "$$"):
+        assert raw not in text, f"{raw!r} shows as text on the dissipation page"
     assert not page_requests(page["urls"]), page_requests(page["urls"])

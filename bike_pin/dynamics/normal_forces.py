@@ -1,35 +1,42 @@
-"""Normal and tangential contact forces from the constrained dynamics, solved with the resistance.
+r"""Normal and tangential contact forces from the constrained dynamics, solved with the resistance.
 
 Every tree's contact point is its base: the coordinates have no vertical translation there, so
-the ground's normal force ``N_i`` is no multiplier of ``A(q)``.  Newton's law for each tree gives
-it (z up, Pinocchio's convention ``M q_ddot + h = S^T tau + A^T lambda + Q``, in which rows 0-2 of
-``A`` put ``+lambda_{0:3}`` on the rear tree at the front-wheel centre and ``-lambda_{0:3}`` on the
-front tree, and rows 5-8 the horizontal ground forces ``lambda_{5:9}`` on the wheels)::
+the ground's normal force :math:`N_i` is no multiplier of :math:`A(q)`.  Newton's law for each tree
+gives it (z up, Pinocchio's convention :math:`M \ddot q + h = S^T \tau + A^T \lambda + Q`, in which
+rows 0-2 of :math:`A` put :math:`+\lambda_{0:3}` on the rear tree at the front-wheel centre and
+:math:`-\lambda_{0:3}` on the front tree, and rows 5-8 the horizontal ground forces
+:math:`\lambda_{5:9}` on the wheels):
 
-    N_front = m_F (a_F,z + g) + lambda_2
-    N_rear  = m_R (a_R,z + g) - lambda_2 - F_drag,z
+.. math::
 
-with ``m_T``, ``a_T`` the mass and the mass-centre acceleration of each tree (the front tree is
-the front wheel; the front frame hangs from the rear tree) and the axle-alignment rows 3-4 and
-the resistance torques free couples that carry no vertical force.
+   N_f = m_F (a_{F,z} + g) + \lambda_2, \qquad
+   N_r = m_R (a_{R,z} + g) - \lambda_2 - F_z,
 
-The resistance depends on ``N`` (rolling and pivot friction are proportional to it) and ``N`` on
-the accelerations: with the smooth laws of :mod:`bike_pin.dynamics.resistance` the coupling is
-linear, so both are solved together, exactly, at every evaluation:
+with :math:`m_T`, :math:`a_T` the mass and the mass-centre acceleration of each tree (the front
+tree is the front wheel; the front frame hangs from the rear tree), :math:`F_z` the drag's
+vertical component, and the axle-alignment rows 3-4 and the resistance torques free couples that
+carry no vertical force.
 
-1. ``M~ v_dot = B~ tau - bias + Gamma^T (Q0 + Qn N)``: ``v_dot`` is affine in ``(1, tau, N)``,
-   solved for the ``1 + n_tau + 2`` columns with one Cholesky factorization;
-2. ``q_ddot = Gamma v_dot + c`` and the multipliers of the rows of ``A``:
-   ``A^T lambda = M q_ddot + h - S^T tau - Q``, whose ``k`` rows give ``lambda = A_k^{-T} (...)_k``
-   (``A_k^{-1}`` is already factorized for ``Gamma``);
-3. ``a_T,z = J_com,T,z q_ddot + a_T,z(q_ddot = 0)`` (Pinocchio's subtree centre of mass);
-4. the two equations above are ``N = n0 + n_tau tau + K N``: ``(I - K) N = n0 + n_tau tau``, a 2x2
-   solve; everything else follows affinely, so ``v_dot = E + F tau`` and the contact forces
-   ``C0 + CT tau`` stay affine in the input (the laws of :mod:`bike_pin.control` use ``(E, F)``).
+The resistance depends on :math:`N` (rolling and pivot friction are proportional to it) and
+:math:`N` on the accelerations: with the smooth laws of :mod:`bike_pin.dynamics.resistance` the
+coupling is linear, so both are solved together, exactly, at every evaluation:
 
-The horizontal ground forces ``lambda_{5:7}`` (rear) and ``lambda_{7:9}`` (front), world axes,
-split into the longitudinal (along the wheel's heading ``(cos theta_i, sin theta_i)``) and the
-lateral (to its left) components.
+1. :math:`\tilde M \dot v = \tilde B \tau - (\tilde C + \tilde N) + \Gamma^T (Q_0 + Q_n N)`:
+   :math:`\dot v` is affine in :math:`(1, \tau, N)`, solved for the :math:`1 + n_\tau + 2` columns
+   with one Cholesky factorization;
+2. :math:`\ddot q = \Gamma \dot v + c` and the multipliers of the rows of :math:`A`:
+   :math:`A^T \lambda = M \ddot q + h - S^T \tau - Q`, whose :math:`k` rows give
+   :math:`\lambda = A_k^{-T} (\ldots)_k` (:math:`A_k^{-1}` is already factorized for :math:`\Gamma`);
+3. :math:`a_{T,z} = J_{\mathrm{com},T,z}\, \ddot q + a_{T,z}|_{\ddot q = 0}` (Pinocchio's subtree
+   centre of mass);
+4. the two equations above are :math:`N = n_0 + n_\tau \tau + K N`, so
+   :math:`(I - K) N = n_0 + n_\tau \tau`, a 2x2 solve; everything else follows affinely, so
+   :math:`\dot v = E + F \tau` and the contact forces :math:`C_0 + C_\tau \tau` stay affine in the
+   input (the laws of :mod:`bike_pin.control` use :math:`(E, F)`).
+
+The horizontal ground forces :math:`\lambda_{5:7}` (rear) and :math:`\lambda_{7:9}` (front), world
+axes, split into the longitudinal (along the wheel's heading :math:`(\cos\theta_i, \sin\theta_i)`)
+and the lateral (to its left) components.
 """
 from __future__ import annotations
 

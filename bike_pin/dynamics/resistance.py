@@ -1,26 +1,55 @@
-"""Generalized resistance forces ``Q(q, q_dot, N) = Q0 + N_rear Q_rear + N_front Q_front`` (numpy path).
+r"""Generalized resistance forces ``Q(q, q_dot, N) = Q0 + N_rear Q_rear + N_front Q_front`` (numpy path).
 
-The model and its sources are in :mod:`bike_pin.params.resistance`; here each force becomes a
+The laws and their sources are in :mod:`bike_pin.params.resistance`; here each force becomes a
 generalized force through the Jacobian of the body it acts on (Pinocchio's joint Jacobians,
-world-aligned axes, Pinocchio's column order):
+world-aligned axes, Pinocchio's column order; :math:`J_{\omega,b}` maps :math:`\dot q` to the
+angular velocity of body :math:`b`), and the whole is affine in the normal forces:
 
-1. rolling resistance, a torque on wheel ``i`` about its axle ``a_i`` per unit normal force:
-   ``J_omega_i^T (-Crr R_i s_i a_i)``, ``s_i = tanh(omega_i . a_i / eps_r)``;
-2. tyre pivot friction, a torque about the ground normal per unit normal force:
-   ``J_omega_i^T (-mu_p r_p c tanh(w_i / sqrt(eps_p^2 + (R_i omega_i . a_i / l_p)^2)) e_z)``,
-   ``w_i = omega_i . e_z`` (Coulomb pivoting at rest, fading with the rolling speed);
-3. air drag at the drag centre ``P`` (fixed in the rear frame): ``J_P^T F``,
-   ``F = -k |v_rel|_eps v_rel``, ``v_rel = v_P - v_wind``, ``|v|_eps = sqrt(v . v + eps_d^2)``,
-   ``J_P = J_lin - [r]x J_omega`` with ``r`` from the rear frame's joint origin to ``P``;
-4. damping: ``-c_delta delta_dot`` and ``-c_rho rho_dot`` on their coordinates, and on each
-   wheel a torque ``-c_b w a`` against its spin ``w = (omega_wheel - omega_frame) . a`` relative to
-   its frame, with the reaction on the frame: ``(J_omega_wheel - J_omega_frame)^T (-c_b w a)``.
+.. math::
+
+   Q(q, \dot q, N) = Q_0 + N_r Q_r + N_f Q_f .
+
+1. Rolling resistance and pivot friction are torques on wheel :math:`i` per unit normal force:
+
+   .. math::
+
+      Q_i = J_{\omega,i}^T \left( -C_{rr} R_i
+      \tanh\!\left(\frac{\boldsymbol\omega_i \cdot \mathbf a_i}{\varepsilon_r}\right) \mathbf a_i -
+      \mu_p r_p c \tanh\!\left(\frac{w_i}{\sqrt{\varepsilon_p^2 + (V_i / l_p)^2}}\right) \mathbf e_z
+      \right) .
+
+2. Air drag acts at the drag centre :math:`P`, fixed in the rear frame at the offset
+   :math:`\mathbf r` (world axes) from the rear frame's joint origin :math:`O`, whose velocity is
+   :math:`\mathbf v_P = J_P \dot q`:
+
+   .. math::
+
+      Q_0 \mathrel{+}= J_P^T \mathbf F, \qquad J_P = J_{v,O} - [\mathbf r]_\times J_{\omega,\gamma},
+
+   with :math:`\mathbf F = -k \lVert\mathbf v_\mathrm{rel}\rVert_\varepsilon \mathbf v_\mathrm{rel}`
+   and :math:`[\mathbf r]_\times` the cross-product matrix.
+3. Damping acts on the steer and lean coordinates directly, and on each wheel against its spin
+   relative to its frame, with the reaction on the frame:
+
+   .. math::
+
+      Q_{0,\delta} \mathrel{-}= c_\delta \dot\delta, \qquad Q_{0,\rho} \mathrel{-}= c_\rho \dot\rho, \qquad
+      Q_0 \mathrel{+}= \left(J_{\omega,i} - J_{\omega,\mathrm{frame}(i)}\right)^T (-c_b\, w^b_i\, \mathbf a_i) .
 
 The torques (1, 2) are free vectors: they add no vertical force, so the normal forces see only
-the drag's vertical component (:mod:`bike_pin.dynamics.normal_forces`).  The power of each
-cause is ``q_dot . Q_cause``: rolling ``-Crr R_i N_i s_i (omega_i . a_i)`` (``-Crr N V`` in
-straight rolling), pivot ``-mu_p r_p c N_i tanh(.) w_i``, drag ``F . v_P`` (with a
-wind the air may also push), damping ``-c_delta delta_dot^2 - c_rho rho_dot^2 - c_b (w_r^2 + w_f^2)``.
+the drag's vertical component :math:`F_z`.  Projected onto the independent speeds, :math:`Q`
+adds to Eq. 9 the generalized force :math:`\Gamma^T Q`,
+
+.. math::
+
+   \tilde M \dot v + \tilde C + \tilde N = \tilde B \tau + \Gamma^T \left(Q_0 + N_r Q_r + N_f Q_f\right),
+
+whose normal forces are solved together with the accelerations
+(:mod:`bike_pin.dynamics.normal_forces`).  The power of each cause is :math:`\dot q \cdot Q_\mathrm{cause}`:
+rolling :math:`-C_{rr} R_i N_i \tanh(\cdot)\, \boldsymbol\omega_i \cdot \mathbf a_i` (:math:`-C_{rr} N_i V`
+in straight rolling), pivot :math:`-\mu_p r_p c N_i \tanh(\cdot)\, w_i`, drag
+:math:`\mathbf F \cdot \mathbf v_P` (with a wind the air may also push), damping
+:math:`-c_\delta \dot\delta^2 - c_\rho \dot\rho^2 - c_b \left((w^b_r)^2 + (w^b_f)^2\right)`.
 """
 from __future__ import annotations
 

@@ -1,51 +1,81 @@
-"""The resistance to motion: rolling resistance, air drag, tyre pivot friction and viscous damping.
+r"""The resistance to motion: rolling resistance, air drag, tyre pivot friction and viscous damping.
 
 The seed assumes "the absence of dissipative forces" (Sec. 5); a :class:`Resistance` in
 :class:`~bike_pin.params.BicycleParams` adds them.  Its default has every force coefficient zero:
 every preset, every saved run and every published number stay as they are, and the dynamics take
 exactly the conservative path (:attr:`Resistance.is_zero`).
 
-The model (the generalized forces are in :mod:`bike_pin.dynamics.resistance`):
+The model, wheel :math:`i \in \{r, f\}` of radius :math:`R_i` with the normal force :math:`N_i`,
+angular velocity :math:`\boldsymbol\omega_i` and axle :math:`\mathbf a_i` (unit vector, world
+axes), :math:`\mathbf e_z` the ground normal (how the forces enter the dynamics is in
+:mod:`bike_pin.dynamics.resistance`, the normal forces in :mod:`bike_pin.dynamics.normal_forces`):
 
-* **rolling resistance**: the normal force ``N_i`` of wheel ``i`` acts a distance ``Crr R_i``
-  ahead of the contact point, a torque ``T_i = -Crr R_i N_i s(omega_i . a_i / eps_r) a_i`` on the
-  wheel about its axle ``a_i`` (``s = tanh``).  It is not a horizontal force at the contact:
-  that would do no work on a wheel that rolls without slipping.  Its power is ``-Crr N_i V`` in
-  straight rolling at speed ``V``;
-* **air drag**: ``F = -1/2 rho CdA |v_rel| v_rel`` at the drag centre ``P``, fixed in the rear
-  frame at the combined mass centre of the rear frame and the rider in the upright configuration
-  (the rider's lean does not move it), against the air-relative velocity ``v_rel = v_P - v_wind``
-  (``v_wind = (-head_wind, 0, 0)``: still air by default); ``|v| = sqrt(v . v + eps_d^2)``;
+* **rolling resistance**: the normal force acts a distance :math:`C_{rr} R_i` ahead of the contact
+  point, a torque on the wheel about its axle
+
+  .. math::
+
+     \mathbf T_i = -C_{rr} R_i N_i \tanh\!\left(\frac{\boldsymbol\omega_i \cdot \mathbf a_i}{\varepsilon_r}\right)
+     \mathbf a_i .
+
+  It is not a horizontal force at the contact: that would do no work on a wheel that rolls
+  without slipping.  Its power is :math:`-C_{rr} N_i V` in straight rolling at speed :math:`V`;
+* **air drag** at the drag centre :math:`P`, fixed in the rear frame at the combined mass centre of
+  the rear frame and the rider in the upright configuration (the rider's lean does not move it),
+  against the air-relative velocity:
+
+  .. math::
+
+     \mathbf F = -k\, \lVert\mathbf v_\mathrm{rel}\rVert_\varepsilon\, \mathbf v_\mathrm{rel}, \qquad
+     k = \tfrac12 \rho\, C_dA, \qquad
+     \mathbf v_\mathrm{rel} = \mathbf v_P - \mathbf v_\mathrm{wind}, \qquad
+     \lVert\mathbf v\rVert_\varepsilon = \sqrt{\mathbf v \cdot \mathbf v + \varepsilon_d^2},
+
+  with :math:`\mathbf v_\mathrm{wind} = (-v_\mathrm{head}, 0, 0)` (``head_wind``, world axes:
+  still air by default);
 * **tyre pivot (spin, scrub) friction**: the contact patch resists the wheel's spin about the
-  ground normal ``w_i = omega_i . e_z``.  A patch that does not roll pivots by sliding: the
-  Coulomb twisting moment of a circular patch of radius ``r_p`` at complete slip is
-  ``M_max = mu_p r_p c N_i``, with ``c = 2/3`` for a uniform pressure (``int mu p r dA`` over the
-  disc) and ``c = 3 pi / 16`` for a Hertzian pressure (J. L. Lubkin, "The torsion of elastic
-  spheres in contact", J. Appl. Mech. 18 (1951) 183-187; K. L. Johnson, *Contact Mechanics*,
-  Cambridge University Press 1985, Ch. 7 "Tangential loading and sliding contact", on the
-  torsion of spheres in contact).  A pneumatic tyre carries its load at about its inflation
-  pressure ``p``, so ``uniform`` is the default and ``r_p ~ sqrt(N / (pi p))``.  A rolling patch
-  renews itself: its material stays in contact for a rolling distance of the patch's size, so
-  a spin slower than the rolling speed over a length ``l_p`` is taken up elastically (the
-  brush model of tyre mechanics: turn slip and camber spin give a moment that grows with
-  ``w l_p / V`` and saturates at the sliding limit; H. B. Pacejka, *Tire and Vehicle
-  Dynamics*, 3rd ed., Butterworth-Heinemann 2012, the chapters on the brush model and turn
-  slip [NC]).  The law, smooth everywhere::
+  ground normal, :math:`w_i = \boldsymbol\omega_i \cdot \mathbf e_z`.  A patch that does not roll
+  pivots by sliding: the Coulomb twisting moment of a circular patch of radius :math:`r_p` at
+  complete slip is :math:`M_{\max} = \mu_p r_p c N_i`, with :math:`c = 2/3` for a uniform pressure
+  (:math:`\int \mu p r \, dA` over the disc) and :math:`c = 3\pi/16` for a Hertzian pressure
+  (J. L. Lubkin, "The torsion of elastic spheres in contact", J. Appl. Mech. 18 (1951) 183-187;
+  K. L. Johnson, *Contact Mechanics*, Cambridge University Press 1985, Ch. 7 "Tangential loading
+  and sliding contact", on the torsion of spheres in contact).  A pneumatic tyre carries its
+  load at about its inflation pressure :math:`p`, so ``uniform`` is the default and
+  :math:`r_p \approx \sqrt{N / (\pi p)}`.  A rolling patch renews itself: its material stays in
+  contact for a rolling distance of the patch's size, so a spin slower than the rolling speed
+  over a length :math:`l_p` is taken up elastically (the brush model of tyre mechanics: turn
+  slip and camber spin give a moment that grows with :math:`w l_p / V` and saturates at the
+  sliding limit; H. B. Pacejka, *Tire and Vehicle Dynamics*, 3rd ed., Butterworth-Heinemann
+  2012, the chapters on the brush model and turn slip [NC]).  The law, smooth everywhere:
 
-      M_i = -M_max tanh(w_i / sqrt(eps_p^2 + (V_i / l_p)^2)) e_z,   V_i = R_i omega_i . a_i
+  .. math::
 
-  At rest it is Coulomb pivoting (``tanh(w / eps_p)``); rolling at ``V >> w l_p`` it is the
-  linear moment ``-M_max w l_p / V``.  Without the fade (``l_p`` large) a leaning wheel's camber
-  spin ``psi_dot sin(lean)`` would be resisted by full sliding friction at any speed, which makes
-  the benchmark bicycle fall from its self-stable 4.6 m/s within 1.5 s; ``l_p ~ r_p^2 / delta``
-  with ``delta`` the tread's shear deflection at sliding (~1.5 mm): 0.1 m for ``r_p = 12.5 mm``
-  (an estimate, not a measurement);
-* **viscous damping**: ``-c_delta delta_dot`` on the steer, ``-c_rho rho_dot`` on the rider's lean
-  (the rider's arms and trunk), ``-c_b`` times each wheel's spin relative to its frame (bearings).
+     \mathbf M_i = -\mu_p r_p c\, N_i \tanh\!\left(\frac{w_i}{\sqrt{\varepsilon_p^2 + (V_i / l_p)^2}}\right)
+     \mathbf e_z, \qquad V_i = R_i\, \boldsymbol\omega_i \cdot \mathbf a_i .
 
-``s`` and ``|v|`` are smoothed near zero (``eps_r``, ``eps_p``, ``eps_d``) so that the right-hand
-side stays smooth and its exact Jacobian exists: the smoothing fades the Coulomb laws out below
-those rates and changes nothing above a few of them (``tanh(20) == 1`` in double precision).
+  At rest it is Coulomb pivoting, :math:`\tanh(w_i / \varepsilon_p)`; rolling at
+  :math:`|V_i| \gg |w_i| l_p` it is the linear moment :math:`-M_{\max} w_i l_p / |V_i|`.  Without the
+  fade (:math:`l_p` large) a leaning wheel's camber spin :math:`\dot\psi \sin(\text{lean})` would
+  be resisted by full sliding friction at any speed, which makes the benchmark bicycle fall from
+  its self-stable 4.6 m/s within 1.5 s; :math:`l_p \approx r_p^2 / d` with :math:`d` the tread's
+  shear deflection at sliding (~1.5 mm): 0.1 m for :math:`r_p` = 12.5 mm (an estimate, not a
+  measurement);
+* **viscous damping**: a torque :math:`-c_\delta \dot\delta` on the steer and
+  :math:`-c_\rho \dot\rho` on the rider's lean (the rider's arms and trunk), and on each wheel a
+  torque against its spin relative to the frame that carries it (bearings; the reaction acts on
+  that frame, the rear frame for the rear wheel, the front frame for the front one):
+
+  .. math::
+
+     \mathbf T^b_i = -c_b\, w^b_i\, \mathbf a_i, \qquad
+     w^b_i = (\boldsymbol\omega_i - \boldsymbol\omega_{\mathrm{frame}(i)}) \cdot \mathbf a_i .
+
+The :math:`\tanh` and :math:`\lVert\cdot\rVert_\varepsilon` are the Coulomb laws' sign and the
+speed smoothed near zero (:math:`\varepsilon_r`, :math:`\varepsilon_p` in rad/s,
+:math:`\varepsilon_d` in m/s) so that the right-hand side stays smooth and its exact Jacobian
+exists: the smoothing fades the Coulomb laws out below those rates and changes nothing above a
+few of them (``tanh(20) == 1`` in double precision).
 
 Named sets (:data:`RESISTANCE_PRESETS`): ``none`` (zero) and ``road``.  Sources of ``road``
 (checked against the project's research notes; [C] read in the source, [S] read in a source
