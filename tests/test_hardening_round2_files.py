@@ -7,7 +7,9 @@ go through a subprocess (``slow``).
 """
 import contextlib
 import json
+import os
 import socket
+import subprocess
 import time
 import warnings
 from pathlib import Path
@@ -17,6 +19,7 @@ import pytest
 from helpers import assert_one_line_error, cli, files_in
 
 import bike_pin as bp
+from bike_pin.studies import SweepError
 
 ROOT = Path(__file__).resolve().parents[1]
 BP_DATA = ROOT / "tests" / "data" / "bicycleparameters"
@@ -342,3 +345,121 @@ def test_triangle_warnings_respect_the_measured_sigmas(name, body, warns):
     inertia = [str(w.message) for w in seen if issubclass(w.category, InertiaWarning)]
     assert bool(inertia) == warns, inertia
     assert all(f"({body})" in m for m in inertia)
+
+
+@pytest.mark.parametrize("argv", [["gait-maps", "--resolution", "2"], ["steady-docs", "--small"]],
+                         ids=["gait-maps", "steady-docs"])
+def test_a_refused_scheduler_leaves_no_page_directory(capsys, tmp_path, argv):
+    """The scheduler is probed before OUT is created: a refused one leaves neither OUT nor the cache."""
+    code, _, err = cli(capsys, [*argv, "--out", str(tmp_path / "o"), "--cache", str(tmp_path / "c"), "--quiet",
+                                "--scheduler", f"tcp://127.0.0.1:{_free_port()}"])
+    assert_one_line_error(code, err, "cannot reach it within 10 s")
+    assert files_in(tmp_path) == []
+
+
+# ---------------------------------------------------------------------------
+# 5. stores: a read-only OUT/points is found before any point runs
+@contextlib.contextmanager
+def _read_only(d: Path):
+    """``d`` made unwritable: by its mode bits, or (as root, whom they do not stop) immutable (chattr +i)."""
+    if os.geteuid() != 0:
+        d.chmod(0o555)
+        try:
+            yield
+        finally:
+            d.chmod(0o755)
+        return
+    if subprocess.run(["chattr", "+i", str(d)], capture_output=True).returncode != 0:
+        pytest.skip("running as root without chattr +i: no directory here is read-only")
+    try:
+        yield
+    finally:
+        subprocess.run(["chattr", "-i", str(d)], check=True)
+
+
+def test_a_read_only_points_directory_is_an_error_before_any_point(capsys, tmp_path):
+    out = tmp_path / "s"
+    (out / "points").mkdir(parents=True)
+    argv = ["sweep", "free", "--grid", "speed=4:5:1", "--out", str(out), "--workers", "0", "--quiet"]
+    with _read_only(out / "points"):
+        code, _, err = cli(capsys, argv)
+        assert_one_line_error(code, err, "cannot write the sweep's results there")
+        assert str(out / "points") in err
+        # the API: the same error before the first point runs (which used to fail storing its row)
+        with pytest.raises(SweepError, match="cannot write the sweep's results there"):
+            bp.sweep("free", grid={"speed": [4.0, 5.0]}, out=out, workers=0)
+    assert files_in(out) == ["points"]
+
+
+# ---------------------------------------------------------------------------
+# 5. stores: a killed Dask worker is one line; the sweep goes on and keeps every finished point
+def _env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def test_a_point_process_whose_worker_is_gone_ends_without_a_traceback():
+    """The worker's end of the pipe closed (a killed worker): the point process's answer finds no reader."""
+    import pickle
+    import sys
+
+    from bike_pin.studies.sweeps import POINT_PROCESS_MODULE
+
+    proc = subprocess.Popen([sys.executable, "-m", POINT_PROCESS_MODULE], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env(), cwd=ROOT)
+    proc.stdout.close()  # nobody will read its answer
+    pickle.dump(("warm", []), proc.stdin)
+    proc.stdin.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) != 0  # it ends (it has no one to answer), quietly
+    assert err == "", err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("when", ["setup", "point"])
+def test_a_killed_dask_worker_is_one_line_and_loses_nothing(tmp_path, when):
+    """``bike-pin sweep`` on 2 local workers, one SIGKILLed while it warms up (``setup``: the plugin's
+    broadcast fails) or once the first point is stored (``point``): one line on stderr, exit 0, every
+    point computed and stored."""
+    import signal
+    import sys
+
+    import psutil
+
+    from bike_pin.studies import load_table
+    from bike_pin.studies.sweeps import POINT_PROCESS_MODULE
+
+    out = tmp_path / "s"
+    argv = ["sweep", "propulsion", "--grid", "amplitude=0.3:0.36:0.02", "--duration", "3", "--switch-time", "2",
+            "--workers", "2", "--out", str(out), "--json"]
+    cli_proc = subprocess.Popen([sys.executable, "-m", "bike_pin", *argv], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, env=_env(), cwd=ROOT)
+    killed, t0 = None, time.monotonic()
+    try:
+        while killed is None and cli_proc.poll() is None and time.monotonic() - t0 < 300:
+            stored = list((out / "points").glob("pt-*.parquet")) if (out / "points").exists() else []
+            if when == "setup" or stored:
+                for worker in psutil.Process(cli_proc.pid).children():
+                    try:  # a worker: a child of the command that runs a point process
+                        busy = any(POINT_PROCESS_MODULE in " ".join(c.cmdline()) for c in worker.children())
+                    except psutil.Error:
+                        continue
+                    if busy:
+                        os.kill(worker.pid, signal.SIGKILL)
+                        killed = worker.pid
+                        break
+            time.sleep(0.01)
+        stdout, stderr = cli_proc.communicate(timeout=300)
+    finally:
+        if cli_proc.poll() is None:
+            cli_proc.kill()
+            cli_proc.communicate()
+    assert killed is not None, stderr
+    assert cli_proc.returncode == 0, stderr
+    assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
+    assert f"a worker died (worker process {killed} was killed by signal 9)" in stderr, stderr
+    summary = json.loads(stdout)
+    assert summary["points"] == summary["computed"] == 4 and summary["lost"] == 0
+    assert len(load_table(out)) == 4 and set(load_table(out)["status"]) == {"finished"}

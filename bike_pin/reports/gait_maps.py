@@ -257,6 +257,10 @@ def generate(out="docs", resolution: int | None = None, workers: int | None = No
     """
     options = GaitMapsOptions.from_mapping(dict(resolution=resolution, workers=workers, scheduler=scheduler,
                                                 cache=None if cache is None else str(cache), backend=backend))
+    if options.scheduler is not None:
+        from ..studies.sweeps.engine import probe
+
+        probe(options.scheduler)  # a scheduler that does not answer leaves no OUT behind
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     # a parameter set (e.g. converted from bicycleparameters with a leaning rider) or its spec, resolved once

@@ -455,6 +455,10 @@ def generate(out="docs", resolution: int = 5, workers: int | None = None, schedu
     options = SteadyGaitsOptions(resolution=resolution, workers=workers, scheduler=scheduler,
                                  cache=str(cache) if cache else DEFAULT_CACHE, backend=backend, small=small,
                                  optimal=optimal)
+    if options.scheduler is not None:
+        from ..studies.sweeps.engine import probe
+
+        probe(options.scheduler)  # a scheduler that does not answer leaves no OUT behind
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     real = resolve_real_bicycle(real_params, bp_data=bp_data, lean_rider=lean_rider)

@@ -105,9 +105,53 @@ def start_client(workers: int | None, scheduler: str | None):
     import dask
 
     with dask.config.set(ENGINE_CONFIG):
+        # Dask's own error logs of a worker's death (the scheduler's failed sends to it, its cancelled tasks)
+        # are silenced: the sweep says it in one line (WorkerDeaths) and reruns or reports the point
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
+
+
+class WorkerDeaths(logging.Handler):
+    """One line on ``stream`` for each worker process of a local cluster that dies (its nanny's log record).
+
+    Attached to the ``distributed.nanny`` logger while a sweep runs on the cluster it started
+    (:func:`run_points`): the nanny restarts the worker, Dask runs the point it was computing again
+    on another worker (or, after its retries, the point is reported lost), the finished points are
+    stored; the user sees this line rather than Dask's tracebacks.
+    """
+
+    def __init__(self, stream=None):
+        super().__init__(logging.INFO)
+        self.stream = stream
+        self.deaths: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        msg = record.getMessage()
+        if not msg.startswith("Worker process ") or not ("killed" in msg or "exited" in msg):
+            return
+        self.deaths.append(msg)
+        stream = self.stream if self.stream is not None else sys.stderr
+        print(f"bike_pin: sweep: a worker died ({msg[0].lower() + msg[1:]}); the nanny restarts it, its "
+              "point runs again on another worker and the finished points are kept", file=stream, flush=True)
+
+
+def register_plugin(client, plugin) -> None:
+    """Register the sweep's worker plugin; a worker that dies meanwhile does not end the sweep.
+
+    The scheduler stores the plugin before it sends it to the workers, so the workers that join later
+    (the nanny's restart of the dead one) get it; only the broadcast to the dead worker fails, with a
+    closed connection (``OSError``).  The points then run on the workers that have it.
+    """
+    try:
+        client.register_plugin(plugin, name=PLUGIN_NAME)
+    except OSError:
+        if PLUGIN_NAME not in client.run_on_scheduler(_scheduler_plugins):
+            raise
+
+
+def _scheduler_plugins(dask_scheduler=None) -> list:
+    return list(dask_scheduler.worker_plugins)
 
 
 def run_points(points: Sequence[Point], finished: Callable[[dict], None], *, workers: int | None = None,
@@ -142,7 +186,7 @@ def run_points(points: Sequence[Point], finished: Callable[[dict], None], *, wor
     lost: dict[str, str] = {}
     if not points:
         return lost
-    own = None
+    own = deaths = None
     try:
         if workers == 0 and scheduler is None and client is None:
             cache = PointModels()
@@ -159,8 +203,11 @@ def run_points(points: Sequence[Point], finished: Callable[[dict], None], *, wor
             if client is None:
                 client, cluster = start_client(workers, scheduler)
                 own = (client, cluster)
+                if cluster is not None:
+                    deaths = WorkerDeaths()
+                    logging.getLogger("distributed.nanny").addHandler(deaths)
             # the workers' one-time costs (imports, models, loop extensions, design) before the first point
-            client.register_plugin(ModelCache(isolate=isolate, warm=warm_points(points)), name=PLUGIN_NAME)
+            register_plugin(client, ModelCache(isolate=isolate, warm=warm_points(points)))
             futs = {client.submit(run_on_worker, p, key=f"bike_pin-point-{p.key}", pure=False): p for p in points}
             for fut in as_completed(futs):
                 p = futs[fut]
@@ -174,6 +221,8 @@ def run_points(points: Sequence[Point], finished: Callable[[dict], None], *, wor
                     advance()
                 fut.release()
     finally:
+        if deaths is not None:
+            logging.getLogger("distributed.nanny").removeHandler(deaths)
         if own is not None:
             c, cluster = own
             try:
@@ -314,6 +363,7 @@ def _sweep_points(scenario, points, grid, ranges, out, client, opts, progress, o
     import pandas as pd
 
     store = SweepStore(out)
+    store.check_writable()  # a read-only OUT/points is an error before any point runs, not after the first
     done = store.load()
     have = set(done["key"]) if len(done) else set()
     todo = [p for p in points if p.key not in have]
@@ -380,5 +430,5 @@ def status_counts(statuses) -> dict:
             "failed": by.get("failed", 0)}
 
 
-__all__ = ["CONNECT_TIMEOUT", "ENGINE_CONFIG", "FINISHED", "connect", "probe", "run_points", "start_client",
-           "status_counts", "sweep"]
+__all__ = ["CONNECT_TIMEOUT", "ENGINE_CONFIG", "FINISHED", "WorkerDeaths", "connect", "probe", "register_plugin",
+           "run_points", "start_client", "status_counts", "sweep"]

@@ -49,6 +49,19 @@ def _picklable(exc: BaseException) -> BaseException:
         return RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
+def _send(out, msg) -> None:
+    """Write one answer; a worker that died while this process ran (its pipe closed) ends it, silently.
+
+    The worker's death is the sweep's to report (its point is run again elsewhere or reported lost): a
+    traceback of this process on the terminal would only say the same thing louder.
+    """
+    try:
+        pickle.dump(msg, out, protocol=pickle.HIGHEST_PROTOCOL)
+        out.flush()
+    except BrokenPipeError:
+        os._exit(1)  # no flush at exit either: the pipe is gone
+
+
 def serve(inp, out) -> int:
     """Answer points read from ``inp`` on ``out`` until ``inp`` ends (binary streams); the exit status."""
     from .rows import PointModels, run_point
@@ -66,15 +79,13 @@ def serve(inp, out) -> int:
                     run_point(p, cache)
                 except BaseException:  # noqa: BLE001, S112 - the real point reports what fails
                     continue
-            pickle.dump(("ok", None, cache.builds), out, protocol=pickle.HIGHEST_PROTOCOL)
-            out.flush()
+            _send(out, ("ok", None, cache.builds))
             continue
         try:
             msg = ("ok", run_point(point, cache), cache.builds)
         except BaseException as exc:  # noqa: BLE001 - every failure goes back to the worker, which raises it
             msg = ("error", _picklable(exc), cache.builds)
-        pickle.dump(msg, out, protocol=pickle.HIGHEST_PROTOCOL)
-        out.flush()
+        _send(out, msg)
 
 
 def main() -> int:

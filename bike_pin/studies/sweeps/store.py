@@ -28,7 +28,25 @@ class SweepStore:
         self.root = Path(out)
         self.dir = self.root / DATASET_DIR
         self.reported: set[Path] = set()
-        self.dir.mkdir(parents=True, exist_ok=True)
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            why = exc.strerror or type(exc).__name__
+            raise SweepError(f"{self.dir}: cannot create the sweep's directory ({why})") from None
+
+    def check_writable(self) -> None:
+        """A :class:`SweepError` unless files can be created and removed in ``DIR/points``.
+
+        Tried for real (a probe file, removed at once), so that a read-only directory or file system is
+        found before any point runs, whoever runs the sweep (the permission bits do not stop root).
+        """
+        probe = self.dir / f".tmp-{uuid.uuid4().hex}-probe"
+        try:
+            probe.touch(exist_ok=False)
+            probe.unlink()
+        except OSError as exc:
+            why = exc.strerror or type(exc).__name__
+            raise SweepError(f"{self.dir}: cannot write the sweep's results there ({why})") from None
 
     def files(self) -> list[Path]:
         """The store's own files (:data:`OWN_FILE`); foreign ones are reported on stderr, once per store."""
