@@ -132,8 +132,9 @@ class WorkerDeaths(logging.Handler):
             return
         self.deaths.append(msg)
         stream = self.stream if self.stream is not None else sys.stderr
-        print(f"bike_pin: sweep: a worker died ({msg[0].lower() + msg[1:]}); the nanny restarts it, its "
-              "point runs again on another worker and the finished points are kept", file=stream, flush=True)
+        print(f"bike_pin: sweep: a worker died ({msg[0].lower() + msg[1:]}); its nanny restarts it, the point "
+              "it ran runs again on another worker (lost if it kills workers again), the finished points are kept",
+              file=stream, flush=True)
 
 
 def register_plugin(client, plugin) -> None:
