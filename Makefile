@@ -28,15 +28,20 @@ backend: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
+# pytest workers (pytest-xdist; one test module per worker at a time, so a module's shared fixture, one
+# cluster or one optimization, is built once); 0 runs the suite in this process
+TEST_WORKERS ?= 2
+PYTEST := $(PY) -m pytest -q -ra -n $(TEST_WORKERS) --dist loadfile
+
 # the suite on the default (compiled) backend, then the tests whose physics differs by backend
 # (marker `backend`) again on the numpy reference; the docs are generated on the default backend
 test: lint backend $(DOCS_STAMP)
-	$(PY) -m pytest -q -ra --durations=15
-	BIKE_PIN_BACKEND=numpy $(PY) -m pytest -q -ra -m backend
+	$(PYTEST) --durations=15
+	BIKE_PIN_BACKEND=numpy $(PYTEST) -m backend
 
 # the fast tier (no test marked `slow`): under two minutes once the backend is built
 check: lint backend
-	$(PY) -m pytest -q -ra -m "not slow"
+	$(PYTEST) -m "not slow"
 
 bench: backend
 	$(PY) benchmarks/run.py

@@ -192,3 +192,29 @@ def bench_sweep_441(workers: int = 2) -> dict:
             "first_point_s": first, "later_point_median_s": later,
             "statuses": {k: int(v) for k, v in table["status"].value_counts().items()},
             "load_average_before": list(load0), "load_average_after": list(os.getloadavg())}
+
+
+def bench_cruise_441(workers: int = 2) -> dict:
+    """The 441-point steady-speed map of ``docs/steady_gaits.md``'s seed on ``road`` without limits (21 x 21 over
+    its amplitude x frequency ranges; every run goes on until it is steady or at its 150 s): wall of the sweep."""
+    import tempfile
+
+    from bike_pin.studies import sweep
+    from bike_pin.studies.steady_gaits import AMPLITUDE, DURATION, FREQUENCY, ROAD, UNLIMITED
+
+    grid = {"amplitude": [float(a) for a in np.linspace(*AMPLITUDE, 21)],
+            "frequency": [float(f) for f in np.linspace(*FREQUENCY, 21)]}
+    load0 = os.getloadavg()
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        table = sweep("cruise", ["seed"], grid=grid, fixed={"resistance": ROAD, "duration": DURATION, **UNLIMITED},
+                      out=d, workers=workers)
+        wall = time.perf_counter() - t0
+    if table.attrs["summary"]["computed"] != len(table):
+        raise RuntimeError(f"cruise 441 points: {table.attrs['summary']}")
+    return {"points": int(len(table)), "workers": workers, "max_duration_s": DURATION,
+            "amplitude": list(AMPLITUDE), "frequency": list(FREQUENCY), "resistance": ROAD, "limits": "off",
+            "wall_s": wall, "points_per_s": len(table) / wall, "work_s": float(table["wall_s"].sum()),
+            "simulated_s": float(table["t_end"].sum()), "steady": int(table["steady"].sum()),
+            "statuses": {k: int(v) for k, v in table["status"].value_counts().items()},
+            "load_average_before": list(load0), "load_average_after": list(os.getloadavg())}

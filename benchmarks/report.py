@@ -73,6 +73,15 @@ def readme_table(res: dict) -> str:
                       + ", ".join(f"{x:.3f}" for x in s441["first_point_s"]) + " s, its later points' median "
                       + ", ".join(f"{x:.3f}" for x in s441["later_point_median_s"]) + " s"
                       + (f"; load average before {', '.join(f'{x:.2f}' for x in la)}" if la else "") + "."]
+    c441 = res.get("cruise_441")
+    if c441:
+        la = c441.get("load_average_before")
+        lines += ["", f"Steady-speed map: {c441['points']} cruise runs on `{c441['resistance']}` without limits, each "
+                      f"until steady or {c441['max_duration_s']:g} s ({c441['steady']} steady; "
+                      f"{c441['simulated_s']:.0f} s simulated), on {c441['workers']} workers "
+                      f"(`python benchmarks/run.py --cruise-441`): {c441['wall_s']:.1f} s wall "
+                      f"({c441['points_per_s']:.1f} points/s), cluster start included"
+                      + (f"; load average before {', '.join(f'{x:.2f}' for x in la)}" if la else "") + "."]
     sw = res.get("sweep")
     if sw:
         lines += ["", f"| sweep ({sw['points']} propulsion runs of {sw['duration_s']:g} s, "

@@ -8,7 +8,8 @@ markers) is generated from ``results.json`` by this script.
 entry each and keep the rest of ``results.json``; ``make bench`` keeps the
 ``optimize`` entry.  ``--runs`` measures the whole runs only (the ``simulate``
 rows: integrations, the API and command-line runs, a minute or two) and
-``--sweep-441`` the 441-point gait map only; ``--table`` only rewrites the
+``--sweep-441`` the 441-point gait map only, ``--cruise-441`` the 441-point
+steady-speed map only; ``--table`` only rewrites the
 README's table from ``results.json`` (seconds, nothing measured);
 ``--no-readme`` leaves the README alone.  Every entry records the machine's
 load when it was measured (``load_average``, ``uptime``): on a shared machine
@@ -36,7 +37,7 @@ sys.path.insert(0, str(HERE.parent))
 
 from bench_dynamics import bench_dynamics  # noqa: E402
 from bench_optimize import bench_optimize  # noqa: E402
-from bench_runs import bench_runs, bench_sweep_441  # noqa: E402
+from bench_runs import bench_cruise_441, bench_runs, bench_sweep_441  # noqa: E402
 from bench_sweep import bench_sweep  # noqa: E402
 from report import add_entry, load_results, write_readme_table, write_results  # noqa: E402
 from timing import BLOCKS, load, machine  # noqa: E402
@@ -56,6 +57,7 @@ def main(readme: bool = True) -> int:
     out["sweep"] = bench_sweep()
     out["sweep"]["load_average_after"] = load()["load_average"]
     out["sweep_441"] = bench_sweep_441()
+    out["cruise_441"] = bench_cruise_441()
     out["machine"]["load_average_at_end"] = load()["load_average"]
     old = load_results()
     if "optimize" in old:
@@ -84,6 +86,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                       help="measure the whole runs only (simulate, api, cli rows; a minute or two); keep the rest")
     what.add_argument("--sweep-441", action="store_true",
                       help="measure the 441-point gait map on 2 workers only (a minute or more); keep the rest")
+    what.add_argument("--cruise-441", action="store_true",
+                      help="measure the 441-point steady-speed map (cruise, road) on 2 workers only (minutes)")
     what.add_argument("--table", action="store_true",
                       help="only rewrite the README's performance table from results.json (nothing measured)")
     p.add_argument("--no-readme", action="store_true", help="leave README.md alone (results.json only)")
@@ -116,6 +120,8 @@ if __name__ == "__main__":
         raise SystemExit(add_entry("optimize", bench_optimize, readme=readme))
     if args.sweep_441:
         raise SystemExit(add_entry("sweep_441", bench_sweep_441, readme=readme))
+    if args.cruise_441:
+        raise SystemExit(add_entry("cruise_441", bench_cruise_441, readme=readme))
     if args.runs:
         raise SystemExit(runs_only(readme))
     if args.table:

@@ -4,13 +4,13 @@ import signal
 
 import numpy as np
 import pytest
+from helpers import both_loops, propulsion_schedule
 
 from bike_pin import build_model
 from bike_pin.control import StateFeedbackLaw, make_io_law
 from bike_pin.control.limits import limit_torques
 from bike_pin.kinematics import complete_configuration, reference_configuration
-from bike_pin.scenarios.gait import balancing_gain, gait_segment, initial_state, limited
-from bike_pin.scenarios.options import PropulsionOptions
+from bike_pin.scenarios.gait import balancing_gain
 from bike_pin.simulation import Segment, SimulationError, simulate
 from bike_pin.simulation.compiled_loop import simulate_compiled, supports
 
@@ -23,19 +23,6 @@ def seed():
     if m.compiled is None:
         pytest.skip("no compiled backend")
     return m
-
-
-def _propulsion(model, **kw):
-    # the schedule of bike_pin.scenarios.propulsion.run_propulsion
-    opts = PropulsionOptions.from_mapping(kw)
-    q0, v0 = initial_state(model, opts)
-    K = balancing_gain(model)
-    segs = [gait_segment(model, opts, K), Segment(opts.duration, make_io_law(model, "io-phi-rho"), "io-phi-rho")]
-    return q0, v0, limited(model, segs, opts), opts
-
-
-def _both(model, q0, v0, **kw):
-    return simulate(model, q0, v0, loop="compiled", **kw), simulate(model, q0, v0, loop="python", **kw)
 
 
 def _same_run(rc, rp, model, rel=1e-8, same_steps=True):
@@ -54,8 +41,8 @@ def _same_run(rc, rp, model, rel=1e-8, same_steps=True):
 
 
 def test_propulsion_seed_agrees_with_the_python_loop(seed):
-    q0, v0, segs, _ = _propulsion(seed)
-    rc, rp = _both(seed, q0, v0, segments=segs)
+    q0, v0, segs, _ = propulsion_schedule(seed)
+    rc, rp = both_loops(seed, q0, v0, segments=segs)
     assert rc.status == "finished"
     _same_run(rc, rp, seed)
     # the integration is DOP853 bit for bit; only the laws' round-off (CasADi vs numpy) separates the two
@@ -80,9 +67,9 @@ def test_scenario_run_uses_the_compiled_loop(seed):
 
 @pytest.mark.parametrize("roll_rate", [1.5])  # torque limit at t = 0
 def test_propulsion_fall_located_at_the_same_time(seed, roll_rate):
-    q0, v0, segs, _ = _propulsion(seed, roll_rate=roll_rate)
+    q0, v0, segs, _ = propulsion_schedule(seed, roll_rate=roll_rate)
     # a fall angle the roll reaches before a wheel unloads
-    rc, rp = _both(seed, q0, v0, segments=segs, fall_angle=0.3)
+    rc, rp = both_loops(seed, q0, v0, segments=segs, fall_angle=0.3)
     assert rp.status != "finished", rp.message
     _same_run(rc, rp, seed)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)
@@ -93,8 +80,8 @@ def test_propulsion_fall_located_at_the_same_time(seed, roll_rate):
 def test_a_run_that_unloads_a_wheel_ends_lift_off_at_the_same_time(seed, roll_rate):
     """A propulsion run that throws the bicycle onto one wheel (kicked at 0.3 or 0.6 rad/s): the
     compiled loop locates the lift-off in C, at the Python loop's time."""
-    q0, v0, segs, _ = _propulsion(seed, roll_rate=roll_rate)
-    rc, rp = _both(seed, q0, v0, segments=segs)
+    q0, v0, segs, _ = propulsion_schedule(seed, roll_rate=roll_rate)
+    rc, rp = both_loops(seed, q0, v0, segments=segs)
     assert rp.status == "lift_off", rp.message
     _same_run(rc, rp, seed)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)
@@ -105,7 +92,7 @@ def test_free_fall_located_at_the_same_time():
     m = build_model("meijaard2007")
     v0 = m.upright_speeds(1.0)
     v0[m.v_names.index("phi_r")] = 0.5  # below the weave speed: unstable, falls
-    rc, rp = _both(m, reference_configuration(m), v0, t_end=20.0, fall_angle=0.5)
+    rc, rp = both_loops(m, reference_configuration(m), v0, t_end=20.0, fall_angle=0.5)
     assert rp.status == "fell"
     _same_run(rc, rp, m)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)
@@ -118,7 +105,7 @@ def test_steer_runaway_or_singular_located_at_the_same_time(seed):
     d = seed.create_data()
     q0 = complete_configuration(seed, d, delta=0.05)
     v0 = np.array([0.0, -0.3 / 0.3, 0.0, 0.0])
-    rc, rp = _both(seed, q0, v0, t_end=30.0, law=make_io_law(seed, "io-phi-rho"))
+    rc, rp = both_loops(seed, q0, v0, t_end=30.0, law=make_io_law(seed, "io-phi-rho"))
     assert rp.status in ("steer_runaway", "input_singular")
     _same_run(rc, rp, seed)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)
@@ -133,7 +120,7 @@ def test_torque_limit_located_at_the_same_time(seed):
     rp = simulate(seed, q0, v0, 30.0, law=make_io_law(seed, "io-phi-rho"), loop="python")
     a = np.abs(rp.tau)
     lim = dict(zip(seed.tau_names, 0.5 * (a[0] + a.max(0))))
-    rc, rp = _both(seed, q0, v0, t_end=30.0, law=limit_torques(seed, make_io_law(seed, "io-phi-rho"), lim))
+    rc, rp = both_loops(seed, q0, v0, t_end=30.0, law=limit_torques(seed, make_io_law(seed, "io-phi-rho"), lim))
     assert rp.status == "torque_limit" and rp.t_event > 1.0, rp.message
     _same_run(rc, rp, seed)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)
@@ -142,7 +129,7 @@ def test_torque_limit_located_at_the_same_time(seed):
 def test_state_feedback(seed):
     K = balancing_gain(seed)
     q0 = complete_configuration(seed, seed.create_data(), delta=0.1)
-    rc, rp = _both(seed, q0, seed.upright_speeds(2.0), t_end=3.0, law=StateFeedbackLaw(seed, K))
+    rc, rp = both_loops(seed, q0, seed.upright_speeds(2.0), t_end=3.0, law=StateFeedbackLaw(seed, K))
     assert rp.status == "finished"
     _same_run(rc, rp, seed)
     np.testing.assert_allclose(rc.tau, rp.tau, atol=1e-9)
@@ -157,7 +144,7 @@ def test_saturation(seed):
     K = balancing_gain(seed)
     q0 = complete_configuration(seed, seed.create_data(), delta=0.1)
     law = saturate(seed, StateFeedbackLaw(seed, K), max_steer_torque=1.0, max_lean_torque=100.0)
-    rc, rp = _both(seed, q0, seed.upright_speeds(6.0), t_end=3.0, law=law, fall_angle=0.5)
+    rc, rp = both_loops(seed, q0, seed.upright_speeds(6.0), t_end=3.0, law=law, fall_angle=0.5)
     assert rp.status == "fell"
     _same_run(rc, rp, seed, rel=1e-6, same_steps=False)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-7)
@@ -165,7 +152,7 @@ def test_saturation(seed):
 
 
 def test_interrupt_keeps_what_was_computed(seed):
-    q0, v0, segs, _ = _propulsion(seed)
+    q0, v0, segs, _ = propulsion_schedule(seed)
 
     def progress(t, t_end):
         if t > 1.0:
@@ -177,7 +164,7 @@ def test_interrupt_keeps_what_was_computed(seed):
 
 
 def test_python_only_laws_fall_back_and_compiled_is_refused(seed):
-    q0, v0, segs, _ = _propulsion(seed, duration=1.0, switch_time=0.5)
+    q0, v0, segs, _ = propulsion_schedule(seed, duration=1.0, switch_time=0.5)
     lam = Segment(1.0, lambda t, q, v, terms: np.zeros(2), "lambda")
     assert supports(seed, segs) and not supports(seed, [lam])
     assert not supports(seed, segs, method="RK45")
@@ -193,7 +180,7 @@ def test_sigterm_under_signals_as_interrupts(seed):
     # the run checks Python's signal handlers after every step: bike_pin's SIGTERM handler decides
     from bike_pin.simulation import signals_as_interrupts
 
-    q0, v0, segs, _ = _propulsion(seed)
+    q0, v0, segs, _ = propulsion_schedule(seed)
 
     def progress(t, t_end):
         if t > 13.0:
@@ -206,7 +193,7 @@ def test_sigterm_under_signals_as_interrupts(seed):
 
 
 def test_progress_after_every_step_and_its_exception_is_a_failure(seed):
-    q0, v0, segs, _ = _propulsion(seed, duration=2.0, switch_time=1.0)
+    q0, v0, segs, _ = propulsion_schedule(seed, duration=2.0, switch_time=1.0)
     seen_c, seen_p = [], []
     simulate(seed, q0, v0, segments=segs, progress=lambda t, te: seen_c.append(t), loop="compiled")
     simulate(seed, q0, v0, segments=segs, progress=lambda t, te: seen_p.append(t), loop="python")
@@ -232,7 +219,7 @@ def test_input_singular_located_at_the_same_time(seed):
     v0 = np.array([0.0, -0.3 / 0.3, 0.0, 0.0])
     law = make_io_law(seed, "io-phi-rho")
     law.det_upright *= 0.9 / 1e-3
-    rc, rp = _both(seed, q0, v0, t_end=30.0, law=law)
+    rc, rp = both_loops(seed, q0, v0, t_end=30.0, law=law)
     assert rp.status == "input_singular" and rp.t_event > 0.1, rp.message
     _same_run(rc, rp, seed)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)

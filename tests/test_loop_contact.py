@@ -10,14 +10,13 @@ import os
 
 import numpy as np
 import pytest
+from helpers import both_loops, propulsion_schedule
 
 from bike_pin import build_model, scenarios
-from bike_pin.control import make_io_law
 from bike_pin.kinematics import reference_configuration
-from bike_pin.scenarios.gait import balancing_gain, gait_segment, initial_state, limited
 from bike_pin.scenarios.options import PropulsionOptions
 from bike_pin.scenarios.resistance import scenario_model
-from bike_pin.simulation import Segment, simulate
+from bike_pin.simulation import simulate
 
 pytestmark = pytest.mark.skipif(os.environ.get("BIKE_PIN_BACKEND") == "numpy", reason="compiled backend only")
 
@@ -27,19 +26,6 @@ def _model(name, **kw):
     if m.compiled is None:
         pytest.skip("no compiled backend")
     return m
-
-
-def _propulsion(model, **kw):
-    # the schedule of bike_pin.scenarios.propulsion.run_propulsion
-    opts = PropulsionOptions.from_mapping(kw)
-    q0, v0 = initial_state(model, opts)
-    K = balancing_gain(model)
-    segs = [gait_segment(model, opts, K), Segment(opts.duration, make_io_law(model, "io-phi-rho"), "io-phi-rho")]
-    return q0, v0, limited(model, segs, opts)
-
-
-def _both(model, q0, v0, **kw):
-    return simulate(model, q0, v0, loop="compiled", **kw), simulate(model, q0, v0, loop="python", **kw)
 
 
 def _agree(rc, rp, model):
@@ -62,8 +48,8 @@ def _agree(rc, rp, model):
 def test_propulsion_with_road_resistance_is_the_python_loop_s():
     m = _model("seed", resistance="road")
     assert m.dissipative
-    q0, v0, segs = _propulsion(m)
-    rc, rp = _both(m, q0, v0, segments=segs)
+    q0, v0, segs, _ = propulsion_schedule(m)
+    rc, rp = both_loops(m, q0, v0, segments=segs)
     _agree(rc, rp, m)
     assert rc.rhs_evaluations == rp.rhs_evaluations  # DOP853 bit for bit: the same steps
     # the resistance took energy in both, by cause, and the energy balance closes in the compiled run
@@ -85,7 +71,7 @@ def test_free_run_lift_off_located_at_the_same_time():
         pytest.skip("no compiled backend")
     v0 = m.upright_speeds(2.0)
     v0[m.v_names.index("phi_r")] = 0.5
-    rc, rp = _both(m, reference_configuration(m), v0, t_end=5.0)
+    rc, rp = both_loops(m, reference_configuration(m), v0, t_end=5.0)
     assert rp.status == "lift_off" and 0.1 < rp.t_event < 5.0, rp.message
     _agree(rc, rp, m)
     np.testing.assert_array_equal(rc.q, rp.q)  # unforced: the same doubles
@@ -97,7 +83,7 @@ def test_skid_located_at_the_same_time(resistance):
     m = _model("seed", resistance=resistance)
     v0 = m.upright_speeds(2.0)
     v0[m.v_names.index("phi_r")] = 0.5
-    rc, rp = _both(m, reference_configuration(m), v0, t_end=5.0, friction=0.8)
+    rc, rp = both_loops(m, reference_configuration(m), v0, t_end=5.0, friction=0.8)
     assert rp.status == "skid" and 0.1 < rp.t_event < 5.0, rp.message
     _agree(rc, rp, m)
     # without a friction limit the same run goes on past that time
@@ -108,7 +94,7 @@ def test_skid_located_at_the_same_time(resistance):
 def test_stopped_at_the_start_by_skid():
     # the propulsion's initial kick needs a front utilization of 1.3: friction 0.3 ends it at t = 0
     m = _model("seed")
-    q0, v0, segs = _propulsion(m)
-    rc, rp = _both(m, q0, v0, segments=segs, friction=0.3)
+    q0, v0, segs, _ = propulsion_schedule(m)
+    rc, rp = both_loops(m, q0, v0, segments=segs, friction=0.3)
     assert rc.status == rp.status == "skid" and rc.t_event == rp.t_event == 0.0
     assert rc.message == rp.message

@@ -40,6 +40,16 @@ def _cli(*argv, **kw):
                           env=_env(), cwd=ROOT, **kw)
 
 
+def is_worker_process(pid):
+    """Whether ``pid`` is a live Dask worker process (a multiprocessing spawn of a LocalCluster)."""
+    import psutil
+
+    try:
+        return "spawn_main" in " ".join(psutil.Process(pid).cmdline())
+    except psutil.Error:
+        return False
+
+
 @pytest.fixture()
 def cluster():
     from distributed import Client, LocalCluster
@@ -164,9 +174,12 @@ def test_killed_worker_loses_no_finished_point(cluster, tmp_path):
                                        for c in victim_children)
     workers_now = set(cluster.run(os.getpid).values())  # the survivor and the victim's restarted successor
     assert killed[0] not in workers_now
+    # an orphan is a point process whose worker is gone (reparented to init or a subreaper); the point
+    # processes of other sweeps on the machine (a parallel test run) have their living worker as parent
     orphans = [p for p in psutil.process_iter(["cmdline"])
                if POINT_PROCESS_MODULE in " ".join(p.info["cmdline"] or [])
-               and p.ppid() not in workers_now and p.status() != psutil.STATUS_ZOMBIE]
+               and p.ppid() not in workers_now and not is_worker_process(p.ppid())
+               and p.status() != psutil.STATUS_ZOMBIE]
     assert not orphans
     assert not set(table["status"]) & {"lost", "error"}  # every point ran to its physical end
     stored = load_table(tmp_path)
