@@ -428,9 +428,12 @@ def test_a_killed_dask_worker_is_one_line_and_loses_nothing(tmp_path, when):
 
     import psutil
 
+    from bike_pin.backends import build_model
+    from bike_pin.params import get_preset
     from bike_pin.studies import load_table
     from bike_pin.studies.sweeps import POINT_PROCESS_MODULE
 
+    build_model(get_preset("seed"))  # the compiled model in the cache: the workers load it, as a user's do
     out = tmp_path / "s"
     argv = ["sweep", "propulsion", "--grid", "amplitude=0.3:0.36:0.02", "--duration", "3", "--switch-time", "2",
             "--workers", "2", "--out", str(out), "--json"]
@@ -458,6 +461,8 @@ def test_a_killed_dask_worker_is_one_line_and_loses_nothing(tmp_path, when):
             cli_proc.communicate()
     assert killed is not None, stderr
     assert cli_proc.returncode == 0, stderr
+    # (a cold cache's one-time build notice aside)
+    stderr = "".join(line for line in stderr.splitlines(True) if not line.startswith("bike_pin: building the"))
     assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
     assert f"a worker died (worker process {killed} was killed by signal 9)" in stderr, stderr
     summary = json.loads(stdout)
