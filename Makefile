@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # the docs extra (Sphinx & co.): `make docs` and the site test of `make test` need it
 DOCS_STAMP := $(VENV)/.installed-docs
 
-.PHONY: demo test check lint bench reproduce gait-maps optimal-gait steady-gaits venv backend docs clean
+.PHONY: demo test check lint bench reproduce dissipation gait-maps optimal-gait steady-gaits venv backend docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -49,6 +49,11 @@ bench: backend
 reproduce: $(STAMP)
 	$(VENV)/bin/bike-pin reproduce --out docs --readme README.md
 	$(VENV)/bin/bike-pin compare-bicycles --out docs
+
+# docs/dissipation.md: the resistance model (its equations from the docstrings), coasting against the closed
+# form, the losses and contact forces of the seed's propulsion on road (about 20 s)
+dissipation: backend
+	$(PY) -m bike_pin.reports.dissipation --out docs
 
 gait-maps: $(STAMP)
 	$(VENV)/bin/bike-pin gait-maps --out docs --resolution 20 \
