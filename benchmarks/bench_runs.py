@@ -19,6 +19,14 @@ SWEEP_441_GRID = {"amplitude": [round(0.2 + 0.015 * i, 6) for i in range(21)],
                   "frequency": [round(0.6 + 0.05 * i, 6) for i in range(21)]}
 
 
+def _children_cpu() -> float:
+    """CPU time (user + system) of the finished child processes so far [s]."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def _row(wall: float, sim_s: float, nfev: int, **extra) -> dict:
     return {"wall_s": wall, "rhs_evaluations": int(nfev), "realtime_factor": sim_s / wall, **extra}
 
@@ -139,31 +147,40 @@ def user_runs(out: dict) -> None:
                                                   final_speed=s["final_speed"])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    # a process compiles every module it imports whose bytecode cache is missing (tenths of a second for
+    # a run's hundred modules): a user's installation has them, a checkout run under
+    # PYTHONDONTWRITEBYTECODE=1 may not; the rows say which it was
+    bytecode = {"bytecode_cache": (ROOT / "bike_pin" / "__pycache__").is_dir(),
+                "dont_write_bytecode": bool(env.get("PYTHONDONTWRITEBYTECODE"))}
     for label, extra in (("cli propulsion 20 s", {}),
                          ("cli propulsion 20 s, design cache off", {"BIKE_PIN_DESIGN_CACHE": "0"})):
-        walls, summaries = [], []
+        walls, summaries, cpus = [], [], []
         for _ in range(RUN_REPEATS + (1 if not extra else 0)):  # the first fills the design cache
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), _children_cpu()
             p = subprocess.run([sys.executable, "-m", "bike_pin", "simulate", "propulsion", "--json"],
                                capture_output=True, text=True, env={**env, **extra}, cwd=ROOT)
             walls.append(time.perf_counter() - t0)
+            cpus.append(_children_cpu() - c0)
             if p.returncode != 0:
                 raise RuntimeError(f"{label}: exit {p.returncode}: {p.stderr[-500:]}")
             summaries.append(json.loads(p.stdout))
         if not extra:
-            walls, summaries = walls[1:], summaries[1:]
+            walls, summaries, cpus = walls[1:], summaries[1:], cpus[1:]
         k = int(np.argsort(walls)[len(walls) // 2])
         s = summaries[k]
+        # cpu_s: the process's CPU time (user + system), which the other work on a shared machine changes less
         out["simulate"][label] = _row(walls[k], 20.0, s["rhs_evaluations"], summary_wall_time_s=s["wall_time_s"],
-                                      timing=s.get("timing"), final_speed=s["final_speed"])
-    walls = []
+                                      cpu_s=float(np.median(cpus)), timing=s.get("timing"),
+                                      final_speed=s["final_speed"], **bytecode)
+    walls, cpus = [], []
     for _ in range(RUN_REPEATS):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _children_cpu()
         subprocess.run([sys.executable, "-m", "bike_pin", "--help"], capture_output=True, env=env, cwd=ROOT,
                        check=True)
         walls.append(time.perf_counter() - t0)
+        cpus.append(_children_cpu() - c0)
     out["simulate"]["cli --help"] = {"wall_s": float(np.median(walls)), "rhs_evaluations": 0,
-                                     "realtime_factor": float("nan")}
+                                     "realtime_factor": float("nan"), "cpu_s": float(np.median(cpus)), **bytecode}
 
 
 def bench_sweep_441(workers: int = 2) -> dict:
