@@ -54,6 +54,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from ..util.ranges import Range
 from .core import BicycleParams
 from .validation import LIMITS, ParameterError
 
@@ -64,24 +65,6 @@ INERTIA_ENTRIES = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz":
 ALIASES = {"wheelbase": "geometry.wheelbase", "trail": "geometry.trail", "head_angle": "geometry.head_angle"}
 
 Table = dict
-
-
-@dataclass(frozen=True)
-class Range:
-    """Valid values of a design parameter: finite, between ``low`` and ``high`` (inclusive unless open)."""
-
-    low: float
-    high: float
-    low_open: bool = False
-    high_open: bool = False
-
-    def contains(self, v: float) -> bool:
-        return math.isfinite(v) and (self.low < v if self.low_open else self.low <= v) and \
-            (v < self.high if self.high_open else v <= self.high)
-
-    def text(self) -> str:
-        return (f"{'>' if self.low_open else '>='} {self.low:g} and "
-                f"{'<' if self.high_open else '<='} {self.high:g}")
 
 
 class UnknownDesignParameterError(ParameterError):
@@ -126,7 +109,7 @@ class DesignParameter:
             raise ParameterError(f"design parameter {self.name} must be a number, got {value!r}")
         v = float(value)
         if not self.range.contains(v):
-            raise ParameterError(f"design parameter {self.name} must be {self.range.text()}, got {value!r}")
+            raise ParameterError(f"design parameter {self.name} must be {self.range.requirement(value)}, got {value!r}")
         return v
 
 

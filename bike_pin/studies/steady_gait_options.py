@@ -36,5 +36,9 @@ class SteadyGaitsOptions(Options):
     optimal: bool = option(True, "the section of the optimal periodic gait (bike-pin optimize cruise at the maps' "
                            "fastest steady speeds: minutes; --no-optimal skips it)", kind="bool")
 
+    def validate(self) -> None:
+        if self.scheduler is not None and self.workers is not None:
+            raise self.error("give either --workers or --scheduler, not both")
+
 
 __all__ = ["DEFAULT_CACHE", "SteadyGaitsOptions"]

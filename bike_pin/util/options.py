@@ -111,7 +111,7 @@ class OptionSpec:
             v = float(value)
         rng = self.range or Range()
         if not rng.contains(v):
-            raise error(f"{self.flag} must be {self.range_text()} (option {self.name}), got {value!r}")
+            raise error(f"{self.flag} must be {rng.requirement(v)} (option {self.name}), got {value!r}")
         return v
 
     def parse(self, text: str, error=OptionError):

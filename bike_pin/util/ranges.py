@@ -60,6 +60,14 @@ class Range:
             parts.append("not 0")
         return " and ".join(parts) or ("any integer" if self.integer else "any finite number")
 
+    def requirement(self, v: float, unit: str = "") -> str:
+        """What ``v`` (rejected by :meth:`contains`) must be: :meth:`text` (with ``unit``), and, for a denormal,
+        that it must not be one (``1e-320`` is rejected although it lies within ``>= -20 and <= 20``)."""
+        text = self.text() + (" " + unit if unit else "")
+        if math.isfinite(v) and v != 0 and abs(v) < sys.float_info.min:
+            text += f", and not a denormal (0 < |v| < {sys.float_info.min:.3g})"
+        return text
+
     def _show(self, x: float) -> str:
         return str(int(x)) if self.integer else f"{x:g}"
 
@@ -83,7 +91,7 @@ def in_range(rng: Range, unit: str = ""):
     def conv(text: str):
         v = _integer(text) if rng.integer else finite_float(text)
         if not rng.contains(v):
-            raise argparse.ArgumentTypeError(f"must be {text_of_range}{' ' + unit if unit else ''}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be {rng.requirement(v, unit)}, got {text!r}")
         return v
 
     conv.range_text = text_of_range
