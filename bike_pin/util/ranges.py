@@ -61,8 +61,11 @@ class Range:
         return " and ".join(parts) or ("any integer" if self.integer else "any finite number")
 
     def requirement(self, v: float, unit: str = "") -> str:
-        """What ``v`` (rejected by :meth:`contains`) must be: :meth:`text` (with ``unit``), and, for a denormal,
-        that it must not be one (``1e-320`` is rejected although it lies within ``>= -20 and <= 20``)."""
+        """What ``v`` (rejected by :meth:`contains`) must be.
+
+        :meth:`text` (with ``unit``), and, for a denormal, that it must not be one (``1e-320`` is
+        rejected although it lies within ``>= -20 and <= 20``).
+        """
         text = self.text() + (" " + unit if unit else "")
         if math.isfinite(v) and v != 0 and abs(v) < sys.float_info.min:
             text += f", and not a denormal (0 < |v| < {sys.float_info.min:.3g})"
