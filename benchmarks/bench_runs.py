@@ -148,8 +148,11 @@ def user_runs(out: dict) -> None:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
     # a process compiles every module it imports whose bytecode cache is missing (tenths of a second for
-    # a run's hundred modules): a user's installation has them, a checkout run under
-    # PYTHONDONTWRITEBYTECODE=1 may not; the rows say which it was
+    # a run's hundred modules): a user's installation has them, so the processes run as a user's shell runs
+    # them (without PYTHONDONTWRITEBYTECODE) after one warm-up run that writes the caches; the rows say so
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    subprocess.run([sys.executable, "-m", "bike_pin", "simulate", "propulsion", "--json"], capture_output=True,
+                   env=env, cwd=ROOT, check=True)
     bytecode = {"bytecode_cache": (ROOT / "bike_pin" / "__pycache__").is_dir(),
                 "dont_write_bytecode": bool(env.get("PYTHONDONTWRITEBYTECODE"))}
     for label, extra in (("cli propulsion 20 s", {}),
