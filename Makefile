@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # the docs extra (Sphinx & co.): `make docs` and the site test of `make test` need it
 DOCS_STAMP := $(VENV)/.installed-docs
 
-.PHONY: demo test check lint bench reproduce gait-maps optimal-gait steady-gaits venv backend docs clean
+.PHONY: demo test check lint bench reproduce dissipation gait-maps optimal-gait steady-gaits venv backend docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -28,15 +28,20 @@ backend: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
+# pytest workers (pytest-xdist; one test module per worker at a time, so a module's shared fixture, one
+# cluster or one optimization, is built once); 0 runs the suite in this process
+TEST_WORKERS ?= 2
+PYTEST := $(PY) -m pytest -q -ra -n $(TEST_WORKERS) --dist loadfile
+
 # the suite on the default (compiled) backend, then the tests whose physics differs by backend
 # (marker `backend`) again on the numpy reference; the docs are generated on the default backend
 test: lint backend $(DOCS_STAMP)
-	$(PY) -m pytest -q -ra --durations=15
-	BIKE_PIN_BACKEND=numpy $(PY) -m pytest -q -ra -m backend
+	$(PYTEST) --durations=15
+	BIKE_PIN_BACKEND=numpy $(PYTEST) -m backend
 
 # the fast tier (no test marked `slow`): under two minutes once the backend is built
 check: lint backend
-	$(PY) -m pytest -q -ra -m "not slow"
+	$(PYTEST) -m "not slow"
 
 bench: backend
 	$(PY) benchmarks/run.py
@@ -44,6 +49,11 @@ bench: backend
 reproduce: $(STAMP)
 	$(VENV)/bin/bike-pin reproduce --out docs --readme README.md
 	$(VENV)/bin/bike-pin compare-bicycles --out docs
+
+# docs/dissipation.md: the resistance model (its equations from the docstrings), coasting against the closed
+# form, the losses and contact forces of the seed's propulsion on road (about 20 s)
+dissipation: backend
+	$(PY) -m bike_pin.reports.dissipation --out docs
 
 gait-maps: $(STAMP)
 	$(VENV)/bin/bike-pin gait-maps --out docs --resolution 20 \

@@ -19,6 +19,14 @@ SWEEP_441_GRID = {"amplitude": [round(0.2 + 0.015 * i, 6) for i in range(21)],
                   "frequency": [round(0.6 + 0.05 * i, 6) for i in range(21)]}
 
 
+def _children_cpu() -> float:
+    """CPU time (user + system) of the finished child processes so far [s]."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def _row(wall: float, sim_s: float, nfev: int, **extra) -> dict:
     return {"wall_s": wall, "rhs_evaluations": int(nfev), "realtime_factor": sim_s / wall, **extra}
 
@@ -139,31 +147,43 @@ def user_runs(out: dict) -> None:
                                                   final_speed=s["final_speed"])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH")) if p)
+    # a process compiles every module it imports whose bytecode cache is missing (tenths of a second for
+    # a run's hundred modules): a user's installation has them, so the processes run as a user's shell runs
+    # them (without PYTHONDONTWRITEBYTECODE) after one warm-up run that writes the caches; the rows say so
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    subprocess.run([sys.executable, "-m", "bike_pin", "simulate", "propulsion", "--json"], capture_output=True,
+                   env=env, cwd=ROOT, check=True)
+    bytecode = {"bytecode_cache": (ROOT / "bike_pin" / "__pycache__").is_dir(),
+                "dont_write_bytecode": bool(env.get("PYTHONDONTWRITEBYTECODE"))}
     for label, extra in (("cli propulsion 20 s", {}),
                          ("cli propulsion 20 s, design cache off", {"BIKE_PIN_DESIGN_CACHE": "0"})):
-        walls, summaries = [], []
+        walls, summaries, cpus = [], [], []
         for _ in range(RUN_REPEATS + (1 if not extra else 0)):  # the first fills the design cache
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), _children_cpu()
             p = subprocess.run([sys.executable, "-m", "bike_pin", "simulate", "propulsion", "--json"],
                                capture_output=True, text=True, env={**env, **extra}, cwd=ROOT)
             walls.append(time.perf_counter() - t0)
+            cpus.append(_children_cpu() - c0)
             if p.returncode != 0:
                 raise RuntimeError(f"{label}: exit {p.returncode}: {p.stderr[-500:]}")
             summaries.append(json.loads(p.stdout))
         if not extra:
-            walls, summaries = walls[1:], summaries[1:]
+            walls, summaries, cpus = walls[1:], summaries[1:], cpus[1:]
         k = int(np.argsort(walls)[len(walls) // 2])
         s = summaries[k]
+        # cpu_s: the process's CPU time (user + system), which the other work on a shared machine changes less
         out["simulate"][label] = _row(walls[k], 20.0, s["rhs_evaluations"], summary_wall_time_s=s["wall_time_s"],
-                                      timing=s.get("timing"), final_speed=s["final_speed"])
-    walls = []
+                                      cpu_s=float(np.median(cpus)), timing=s.get("timing"),
+                                      final_speed=s["final_speed"], **bytecode)
+    walls, cpus = [], []
     for _ in range(RUN_REPEATS):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _children_cpu()
         subprocess.run([sys.executable, "-m", "bike_pin", "--help"], capture_output=True, env=env, cwd=ROOT,
                        check=True)
         walls.append(time.perf_counter() - t0)
+        cpus.append(_children_cpu() - c0)
     out["simulate"]["cli --help"] = {"wall_s": float(np.median(walls)), "rhs_evaluations": 0,
-                                     "realtime_factor": float("nan")}
+                                     "realtime_factor": float("nan"), "cpu_s": float(np.median(cpus)), **bytecode}
 
 
 def bench_sweep_441(workers: int = 2) -> dict:
@@ -190,5 +210,31 @@ def bench_sweep_441(workers: int = 2) -> dict:
     return {"points": int(len(table)), "workers": workers, "duration_s": 20.0, "switch_time_s": 12.0,
             "wall_s": wall, "points_per_s": len(table) / wall, "work_s": float(table["wall_s"].sum()),
             "first_point_s": first, "later_point_median_s": later,
+            "statuses": {k: int(v) for k, v in table["status"].value_counts().items()},
+            "load_average_before": list(load0), "load_average_after": list(os.getloadavg())}
+
+
+def bench_cruise_441(workers: int = 2) -> dict:
+    """The 441-point steady-speed map of ``docs/steady_gaits.md``'s seed on ``road`` without limits (21 x 21 over
+    its amplitude x frequency ranges; every run goes on until it is steady or at its 150 s): wall of the sweep."""
+    import tempfile
+
+    from bike_pin.studies import sweep
+    from bike_pin.studies.steady_gaits import AMPLITUDE, DURATION, FREQUENCY, ROAD, UNLIMITED
+
+    grid = {"amplitude": [float(a) for a in np.linspace(*AMPLITUDE, 21)],
+            "frequency": [float(f) for f in np.linspace(*FREQUENCY, 21)]}
+    load0 = os.getloadavg()
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        table = sweep("cruise", ["seed"], grid=grid, fixed={"resistance": ROAD, "duration": DURATION, **UNLIMITED},
+                      out=d, workers=workers)
+        wall = time.perf_counter() - t0
+    if table.attrs["summary"]["computed"] != len(table):
+        raise RuntimeError(f"cruise 441 points: {table.attrs['summary']}")
+    return {"points": int(len(table)), "workers": workers, "max_duration_s": DURATION,
+            "amplitude": list(AMPLITUDE), "frequency": list(FREQUENCY), "resistance": ROAD, "limits": "off",
+            "wall_s": wall, "points_per_s": len(table) / wall, "work_s": float(table["wall_s"].sum()),
+            "simulated_s": float(table["t_end"].sum()), "steady": int(table["steady"].sum()),
             "statuses": {k: int(v) for k, v in table["status"].value_counts().items()},
             "load_average_before": list(load0), "load_average_after": list(os.getloadavg())}

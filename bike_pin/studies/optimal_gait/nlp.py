@@ -19,9 +19,8 @@ import numpy as np
 
 from ...analysis import io_phi_rho_critical_speed
 from ...model import BicycleModel
-from ...util.ranges import MAX_ITER_RANGE, Range
 from .proof import handover_contact_function
-from .settings import OptimizeError, OptimizeSettings
+from .settings import EVERY_RANGE, OptimizeError, OptimizeSettings
 from .transcription import (
     DEGREE,
     Trajectory,
@@ -47,8 +46,6 @@ TORQUE_WEIGHT = 2e-5
 #: 190).  Started at 1e-5 and decreased monotonically (Fiacco-McCormick), the barrier keeps it: the
 #: violation is 3.6e-3 after 10 iterations at 4.46 m/s, and V(T) passes 5 m/s after about 100.
 WARM_START_OPTIONS = {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-5}
-#: IPOPT iterations per progress line (the ``--every`` of ``bike-pin optimize``).
-EVERY_RANGE = Range(MAX_ITER_RANGE[0], MAX_ITER_RANGE[1], integer=True)
 
 
 @dataclass
