@@ -237,6 +237,7 @@ def test_optimize_docs_writes_the_page_from_its_cases(small, tmp_path, monkeypat
     assert all(s.nodes == 30 and s.duration == 12.0 for s in seen)
     # the friction-limited case alone starts from a coarse solve, on a quarter of the intervals
     assert [s.coarse_nodes for s in seen] == [0, 0, 0, 30 // page.COARSE_DIVISOR]
+    assert [s.max_iter for s in seen] == [1000, 1000, 1000, page.FRICTION_MAX_ITER]
     text = (tmp_path / "optimal_gait.md").read_text()
     assert "| unlimited | none | none | none | optimal |" in text and "| person-scale | 50 / 150 |" in text
     assert "## The friction each optimum needs" in text

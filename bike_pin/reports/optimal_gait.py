@@ -56,6 +56,9 @@ CASES = (("unlimited", (math.inf, math.inf), None, None, {}),
 #: 75-interval problem converges from it in 168 iterations (4.61 m/s), and from its optimum the
 #: 300-interval solve passes 5 m/s in about 100 iterations.
 COARSE_DIVISOR = 4
+#: IPOPT's iteration limit of that case's solves: its 300-interval solve converged (Solve_Succeeded) in
+#: 1214 iterations from the 75-interval optimum, past the default 1000.
+FRICTION_MAX_ITER = 1500
 
 
 def coarse_nodes(nodes: int, friction) -> int:
@@ -202,7 +205,8 @@ def write_optimal_gait_page(out, nodes: int = 300, *, sweep_dir=None, workers: i
         for name, lim, resistance, friction, bounds in CASES:
             s = OptimizeSettings(duration=12.0, nodes=nodes, max_steer_torque=lim[0], max_lean_torque=lim[1],
                                  resistance=resistance, friction=friction,
-                                 coarse_nodes=coarse_nodes(nodes, friction), **bounds)
+                                 coarse_nodes=coarse_nodes(nodes, friction),
+                                 **({"max_iter": FRICTION_MAX_ITER} if friction is not None else {}), **bounds)
             emit(f"case {name}: torque limits {lim}, resistance {resistance or 'none'}, friction {friction}")
             og = optimize_propulsion("seed", s, search=True, log=emit,
                                      sweep_dir=sweep_dir if tmp is None else tmp.name, workers=workers)
@@ -401,6 +405,6 @@ def _paragraph(rows) -> str:
             "different start can end in a different local optimum.")
 
 
-__all__ = ["CASES", "COARSE_DIVISOR", "DRY_ASPHALT_FRICTION", "HUMAN_BOUNDS", "coarse_nodes", "dominant_frequency",
-           "friction_section", "gait_features", "optimal_gait_markdown", "plot_gait", "reference_friction",
-           "reference_run", "sinusoid_features", "spectrum", "write_optimal_gait_page"]
+__all__ = ["CASES", "COARSE_DIVISOR", "DRY_ASPHALT_FRICTION", "FRICTION_MAX_ITER", "HUMAN_BOUNDS", "coarse_nodes",
+           "dominant_frequency", "friction_section", "gait_features", "optimal_gait_markdown", "plot_gait",
+           "reference_friction", "reference_run", "sinusoid_features", "spectrum", "write_optimal_gait_page"]
