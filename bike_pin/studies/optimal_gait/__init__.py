@@ -60,7 +60,7 @@ _LAZY = {
                     "PROOF_SPEED_TOL", "CruiseSettings"), "cruise_settings"),
     **dict.fromkeys(("friction_needs", "trajectory_contact", "utilization"), "friction"),
     **dict.fromkeys(("TORQUE_SCALE", "TORQUE_WEIGHT", "SolverStats", "check_every", "end_speed_min",
-                    "friction_constraints", "solve_ocp"), "nlp"),
+                    "friction_constraints", "solve_ocp", "WARM_START_OPTIONS"), "nlp"),
     **dict.fromkeys(("CONTACT_ROWS", "DENSE_SAMPLES", "GAUGE_COORDS", "PERIODIC_COORDS", "PERIODIC_REG_W",
                     "PeriodicGait", "cruise_functions", "guess_period", "positive_work", "radau_weights",
                     "resample_period", "solve_periodic", "steer_harmonics", "trajectory_positive_power"),
