@@ -102,7 +102,8 @@ def test_cli_rejects_a_denormal_torque_limit(capsys):
     rc = main(["optimize", "propulsion", "--max-steer-torque", "1e-320", "--json"])
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--max-steer-torque: must be >= 0.1 and <= 10000 N m, got '1e-320'" in err[0]
+    assert len(err) == 1 and ("--max-steer-torque: must be >= 0.1 and <= 10000 N m, and not a denormal "
+                              "(0 < |v| < 2.23e-308), got '1e-320'") in err[0]
 
 
 def test_tvlqr_design_is_the_lqr_of_a_constant_system():
