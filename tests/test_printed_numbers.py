@@ -27,6 +27,8 @@ STEADY = (ROOT / "docs" / "steady_gaits.md").read_text()
 BEST = re.compile(r"Fastest stabilized gait: [^:]*: (\d+\.\d+) m/s at the switch, (\d+\.\d+) m/s at the end;"
                   r"[^`]*Reproduce: `([^`]+)`")
 RATE = re.compile(r"\|delta_dot\| = (\d+\.\d+) rad/s during the gait \(simulated: `([^`]+)`")
+#: Every other sentence quoting a gait's speed at the switch carries the command that reruns it.
+QUOTED = re.compile(r"(\d+\.\d+) m/s at the switch \(reproduce: `([^`]+)`\)")
 STEADY_BEST = re.compile(r"steady speed \*\*(\d+\.\d+) m/s\*\* after \d+ cycles[^\n]*\n\n(?:[^\n]*\n\n)?"
                          r"Reproduce the fastest: `([^`]+)`")
 
@@ -59,6 +61,21 @@ def test_the_gait_maps_best_gaits_reproduce(case):
     assert s["status"] == "finished"
     assert f"{s['speed_at_switch']:.{decimals(v_switch)}f}" == v_switch
     assert f"{s['final_speed']:.{decimals(v_end)}f}" == v_end
+
+
+def test_every_quoted_speed_at_the_switch_has_a_command_or_is_a_best_gait():
+    # each "X m/s at the switch" of the page is a best gait's (BEST, with its command), a sentence's with its
+    # reproduce command (QUOTED), the steer-rate sentence's (RATE) or the seed's default gait
+    quoted = len(re.findall(r"\d+\.\d+ m/s at the switch", GAIT_MAPS))
+    assert len(QUOTED.findall(GAIT_MAPS)) >= 8
+    assert quoted == len(BEST.findall(GAIT_MAPS)) + len(QUOTED.findall(GAIT_MAPS)) + len(RATE.findall(GAIT_MAPS))
+
+
+@pytest.mark.parametrize("case", QUOTED.findall(GAIT_MAPS), ids=lambda c: c[1].split("simulate ")[1][:60] or "seed")
+def test_the_gait_maps_quoted_gaits_reproduce(case):
+    v_switch, cmd = case
+    s = simulate(cmd)
+    assert f"{s['speed_at_switch']:.{decimals(v_switch)}f}" == v_switch
 
 
 def test_the_quoted_steer_rate_is_the_simulated_one(tmp_path):

@@ -29,7 +29,7 @@ from ..studies.gait_maps import (
 )
 from ..studies.sweeps.spec import option_default, scenario_options
 from .gait_maps_real import real_section
-from .gait_maps_text import concat_tables, exact, fmt_number, gait_text, row_at, summary_line
+from .gait_maps_text import concat_tables, exact, fmt_number, gait_text, reproduce, row_at, summary_line
 from .maps import plot_gait_map
 
 
@@ -68,7 +68,7 @@ def write_page(out: Path, maps: list[dict], tables: dict[str, object], real_para
         lines += [f"{len(below)} runs of the amplitude x frequency map switch below v_c and still end upright at "
                   f"constant speed, but not running straight: the io-phi-rho controller holds the roll and the "
                   f"lean at zero while the steer, the unstable zero dynamics below v_c, settles on a large angle "
-                  f"(e.g. {gait_text(r)}: {r['speed_at_switch']:.3f} m/s at the switch, final steer "
+                  f"(e.g. {gait_text(r)}: {r['speed_at_switch']:.3f} m/s at the switch{reproduce(r)}, final steer "
                   f"{r['final_steer']:.3f} rad, a tight steady turn). They carry no dot and are not outlined.", ""]
     if resolution < 20:
         lines += [f"*Low resolution ({resolution} x {resolution}): the full maps are "
@@ -84,7 +84,7 @@ def write_page(out: Path, maps: list[dict], tables: dict[str, object], real_para
     lines += ["## What the maps show", ""]
     if d is not None:
         lines += [f"**The seed's gait** (delta_a = 0.4 rad, 1 Hz, initial roll rate -0.1 rad/s) reaches "
-                  f"{d['speed_at_switch']:.3f} m/s at the switch and ends at {d['final_speed']:.3f} m/s "
+                  f"{d['speed_at_switch']:.3f} m/s at the switch{reproduce(d)} and ends at {d['final_speed']:.3f} m/s "
                   f"({d['status']}{', stabilized' if d['stabilized'] else ''}); the rider's input work is "
                   f"{d['work_inputs']:.1f} J, the kinetic energy it gains (energy balance error "
                   f"{d['energy_balance_error']:.1e} J). Its lean torque peaks at {d['peak_tau_rho']:.0f} N m "
@@ -161,7 +161,8 @@ def write_page(out: Path, maps: list[dict], tables: dict[str, object], real_para
             rest = r_off["speed_at_switch"] - m["speed_at_switch"]
             txt += (f" Run with feed-forward at delta_a = |H| x 0.4 = {exact(m['amplitude'])} rad (largest steer "
                     f"angle during the gait {m['max_abs_delta_gait']:.3f} rad), the gait reaches "
-                    f"{m['speed_at_switch']:.3f} m/s at the switch: the wider swing alone moves the feed-forward "
+                    f"{m['speed_at_switch']:.3f} m/s at the switch{reproduce(m)}: the wider swing alone moves the "
+                    f"feed-forward "
                     f"run by {m['speed_at_switch'] - r_on['speed_at_switch']:+.3f} m/s, against a difference of "
                     f"{r_off['speed_at_switch'] - r_on['speed_at_switch']:+.3f} m/s between the two laws; the "
                     f"remaining {rest:+.3f} m/s is what the lag and the start-up transient, the only other "

@@ -15,6 +15,7 @@ from .gait_maps_text import (
     concat_tables,
     exact,
     gait_text,
+    reproduce,
     simulate_command,
     simulated_peak_rate,
     status_counts,
@@ -104,7 +105,7 @@ def real_section(maps: list[dict], tables: dict[str, object], real_cmd: str, rea
     if len(fz):
         b = fz.loc[fz["speed_at_switch"].idxmax()]
         txt += (f"; the fastest, {gait_text(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch"
-                + (f", {100 * b['speed_at_switch'] / vc:.0f} % of v_c" if vc else "")
+                + reproduce(b, real_cmd) + (f", {100 * b['speed_at_switch'] / vc:.0f} % of v_c" if vc else "")
                 + f", with peak |tau_rho| {b['peak_tau_rho']:.0f} N m ({b['rms_tau_rho_gait']:.0f} N m rms during the "
                   f"gait) and peak |tau_delta| {b['peak_tau_delta']:.0f} N m; the finished gaits are at "
                   f"{exact(fz['frequency'].min())}-{exact(fz['frequency'].max())} Hz")
@@ -119,7 +120,8 @@ def real_section(maps: list[dict], tables: dict[str, object], real_cmd: str, rea
     txt += (f" Within the human-scale torque limits {len(fzl)} of {len(t_zl)} finish (" + status_counts(t_zl) + ")")
     if len(fzl):
         b = fzl.loc[fzl["speed_at_switch"].idxmax()]
-        txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+        txt += (f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+                + reproduce(b, real_cmd))
     txt += "."
     lines += [txt, ""]
     # higher gait frequencies, from rest
@@ -133,14 +135,16 @@ def real_section(maps: list[dict], tables: dict[str, object], real_cmd: str, rea
             b = st.loc[st["speed_at_switch"].idxmax()]
             lo = st.loc[st["frequency"].idxmin()]
             txt += (f"; the lowest gait frequency with a stabilized gait is {exact(lo['frequency'])} Hz (delta_a = "
-                    f"{exact(lo['amplitude'])} rad, {lo['speed_at_switch']:.3f} m/s at the switch); the fastest "
-                    f"stabilized gait, {gait_text(b)}, reaches {b['speed_at_switch']:.3f} m/s at the switch and "
+                    f"{exact(lo['amplitude'])} rad, {lo['speed_at_switch']:.3f} m/s at the switch"
+                    f"{reproduce(lo, real_cmd)}); the fastest stabilized gait, {gait_text(b)}, reaches "
+                    f"{b['speed_at_switch']:.3f} m/s at the switch{reproduce(b, real_cmd)} and "
                     f"{b['final_speed']:.3f} m/s at the end, with peak |tau_rho| {b['peak_tau_rho']:.0f} N m "
                     f"({b['rms_tau_rho_gait']:.0f} N m rms during the gait) and peak |tau_delta| "
                     f"{b['peak_tau_delta']:.0f} N m ({b['rms_tau_delta_gait']:.0f} N m rms)")
         elif len(f_):
             b = f_.loc[f_["speed_at_switch"].idxmax()]
-            txt += f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+            txt += (f"; the fastest finished gait reaches {b['speed_at_switch']:.3f} m/s at the switch"
+                    + reproduce(b, real_cmd))
         lines += [txt + ".", ""]
     # the finding
     best = [(label, best_stabilized(t), t) for label, t in (("without torque limits", t_r),
@@ -159,7 +163,8 @@ def real_section(maps: list[dict], tables: dict[str, object], real_cmd: str, rea
         n_st = sum(int(t["stabilized"].sum()) for _, _, t in best)
         stab = concat_tables([t[t["stabilized"]] for _, _, t in best])
         txt = (f"**Finding.** The best gait found for {name} ({label}): {gait_text(b)}: {b['speed_at_switch']:.3f} m/s "
-               f"at the switch, {b['final_speed']:.3f} m/s at the end, peak |tau_rho| {b['peak_tau_rho']:.0f} N m, "
+               f"at the switch{reproduce(b, real_cmd)}, {b['final_speed']:.3f} m/s at the end, peak |tau_rho| "
+               f"{b['peak_tau_rho']:.0f} N m, "
                f"peak |tau_delta| {b['peak_tau_delta']:.0f} N m. {n_st} of {n_all} runs of the real bicycle's maps end "
                f"stabilized, all with "
                + (f"initial roll rate {stab['roll_rate'].min():g} rad/s"

@@ -91,6 +91,11 @@ def simulate_command(r, params_cmd: str | None = None) -> str:
     return " ".join(parts)
 
 
+def reproduce(r, params_cmd: str | None = None) -> str:
+    """`` (reproduce: `bike-pin simulate ...`)``: the command that reruns row ``r``, for a sentence quoting it."""
+    return f" (reproduce: `{simulate_command(r, params_cmd)}`)"
+
+
 def simulated_peak_rate(params, r, name: str = "delta") -> dict:
     """Rerun row ``r`` on ``params``: the peak ``|d name / dt|`` [rad/s] over the gait, and the run's speeds.
 
