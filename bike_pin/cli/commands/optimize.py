@@ -45,6 +45,11 @@ def friction_lines(summary: dict) -> list[str]:
     nf = summary.get("nlp_friction") or {}
     if summary.get("friction") is not None and "points_over_friction" in nf:
         out.append(f"collocation points over the friction limit: {nf['points_over_friction']} of {nf['points']}")
+    fp = nf.get("friction_points")
+    if fp:
+        out.append(f"constrained points (collocation and {fp['per_gap']} per gap between) over the friction limit: "
+                   f"{fp['points_over_friction']} of {fp['points']}, peak utilization rear "
+                   f"{fp['peak_utilization']['rear']:.4f}, front {fp['peak_utilization']['front']:.4f}")
     return out
 
 

@@ -14,21 +14,43 @@ import numpy as np
 
 from ...model import BicycleModel
 from ...simulation.contact import UNLOADED_UTILIZATION, WHEELS
-from .transcription import Trajectory, casadi_module, contact_function, dynamics_functions
+from .transcription import (
+    Trajectory,
+    casadi_module,
+    contact_function,
+    dynamics_functions,
+    friction_fractions,
+    radau_coefficients,
+)
 
 
-def trajectory_contact(model: BicycleModel, traj: Trajectory, functions=None):
+def trajectory_contact(model: BicycleModel, traj: Trajectory, functions=None, points: int | None = None):
     """``(t, c)``: times [s] and contact forces [N] at the start and every collocation point.
 
-    ``c`` has shape (1 + N d, 3, 2): ``[normal, longitudinal, lateral] x [rear, front]`` (the
+    ``c`` has shape (n, 3, 2): ``[normal, longitudinal, lateral] x [rear, front]`` (the
     layout of :attr:`bike_pin.simulation.SimulationResult.contact_forces`), from the NLP's own
-    contact function at the collocated state and the piecewise-linear torques.
+    contact function at the collocated state and the piecewise-linear torques; ``n = 1 + N d``.
+    With ``points`` (:attr:`OptimizeSettings.friction_points
+    <bike_pin.studies.optimal_gait.OptimizeSettings>`), at the start and every friction point
+    instead (:meth:`Trajectory.t_friction`): the collocated state at the collocation points, the
+    collocation polynomial (:meth:`Trajectory.y`) between them.
     """
     ca = casadi_module()
     fns = dynamics_functions(model) if functions is None else functions
     nq = model.nq
-    t = np.concatenate([[0.0], traj.t_points()])
-    Y = np.vstack([traj.y0, traj.Y])
+    if points is None:
+        t = np.concatenate([[0.0], traj.t_points()])
+        Y = np.vstack([traj.y0, traj.Y])
+    else:
+        tau_c, _ = radau_coefficients(traj.degree)
+        s = friction_fractions(points, traj.degree)
+        t = np.concatenate([[0.0], traj.t_friction(points)])
+        rows = [traj.y0]
+        for k in range(traj.N):
+            for sj in s:
+                hit = np.flatnonzero(np.abs(tau_c[1:] - sj) < 1e-14)
+                rows.append(traj.Y[k * traj.degree + hit[0]] if hit.size else traj.y((k + sj) * traj.h))
+        Y = np.vstack(rows)
     U = np.array([traj.u(ti) for ti in t])
     cf = contact_function(model, fns).map(len(t))
     c = np.asarray(cf(ca.DM(Y[:, :nq].T), ca.DM(Y[:, nq:].T), ca.DM(U.T))).T

@@ -6,7 +6,7 @@ subject to the collocation equations and the holonomic constraints at every coll
 :class:`~bike_pin.studies.optimal_gait.settings.OptimizeSettings` and the end-speed bound
 ``V(T) >= end_speed_factor * v_c`` (io-phi-rho's critical speed,
 :func:`bike_pin.analysis.io_phi_rho_critical_speed`) and, with a friction coefficient, the friction
-path constraints at the start and every collocation point (:func:`friction_constraints`).  The
+path constraints at the start, every collocation point and points between them (:func:`friction_constraints`).  The
 dynamics are the model's, with its resistance.  IPOPT uses the exact Hessian of the
 Lagrangian: CasADi differentiates the expression graphs of the dynamics.
 """
@@ -28,6 +28,8 @@ from .transcription import (
     contact_point_function,
     dynamics_functions,
     forward_speed_row,
+    friction_fractions,
+    lagrange_basis,
     point_functions,
     radau_coefficients,
     state_indices,
@@ -136,12 +138,21 @@ def end_speed_min(model: BicycleModel, settings: OptimizeSettings) -> float:
     return settings.end_speed_factor * float(vc)
 
 
-def friction_constraints(model: BicycleModel, settings: OptimizeSettings, functions, y0, Ycol, u0, Ucol,
+def friction_constraints(model: BicycleModel, settings: OptimizeSettings, functions, y0, Ycol, U,
                          compile: bool = True):
-    """The friction path constraints at the start and at every collocation point: ``(g, lower bounds)``.
+    """The friction path constraints at the start, at every friction point and at T: ``(g, lower bounds)``.
 
-    And at T once more with the torque of io-phi-rho, which takes over there
-    (:func:`~bike_pin.studies.optimal_gait.proof.handover_contact_function`).
+    The friction points of each interval are at the fractions of
+    :func:`~bike_pin.studies.optimal_gait.transcription.friction_fractions`: its
+    Radau collocation points and, with :attr:`OptimizeSettings.friction_points` = m, m more evenly
+    inside each gap between consecutive points of (0, tau_1, tau_2, tau_3), where the state is the
+    interval's collocation polynomial (the Lagrange basis over its start and Radau points, as
+    :meth:`~bike_pin.studies.optimal_gait.transcription.Trajectory.y`) and the torque is linear
+    between the nodes (:meth:`~bike_pin.studies.optimal_gait.transcription.Trajectory.u`).  And at T
+    once more with the torque of io-phi-rho, which takes over there
+    (:func:`~bike_pin.studies.optimal_gait.proof.handover_contact_function`).  The constraints'
+    columns are in time order: the start, then interval by interval (:func:`friction_times`), then the
+    handover.
 
     With ``W`` the weight, ``n = N / W`` and ``t = |tangential| / W`` per wheel (rear, front), from
     the exact contact forces (:func:`~bike_pin.studies.optimal_gait.transcription.contact_point_function`):
@@ -153,8 +164,28 @@ def friction_constraints(model: BicycleModel, settings: OptimizeSettings, functi
     W = model.params.total_mass * model.params.gravity
     mu = settings.friction_headroom * settings.friction
     cp = contact_point_function(model, functions, compile=compile)
-    Yc = ca.horzcat(y0, Ycol)
-    Uc = ca.horzcat(u0, Ucol)
+    d = DEGREE
+    N = U.shape[1] - 1
+    tau_c, _ = radau_coefficients(d)
+    ends = Ycol[:, d - 1::d]
+    starts = ca.horzcat(y0, ends[:, :N - 1])
+    basis = [starts] + [Ycol[:, j::d] for j in range(d)]
+    Ys, Us = [], []
+    for s in friction_fractions(settings.friction_points):
+        hit = np.flatnonzero(np.abs(tau_c[1:] - s) < 1e-14)
+        if hit.size:  # a collocation point: its own state
+            Ys.append(basis[1 + hit[0]])
+        else:
+            L = lagrange_basis(tau_c, s)
+            Ys.append(sum(float(L[j]) * basis[j] for j in range(d + 1)))
+        Us.append((1.0 - s) * U[:, :N] + s * U[:, 1:])
+    M = len(Ys)
+    ny, nt = Ycol.shape[0], U.shape[0]
+    # stacked per interval and reshaped column-major: column k * M + m is interval k's point m
+    Yf = ca.reshape(ca.vertcat(*Ys), ny, N * M)
+    Uf = ca.reshape(ca.vertcat(*Us), nt, N * M)
+    Yc = ca.horzcat(y0, Yf)
+    Uc = ca.horzcat(U[:, 0], Uf)
     # and the end state under the torque of the law that takes over at T (the handover's jump)
     c = ca.horzcat(cp.map(Yc.shape[1])(Yc, Uc), handover_contact_function(model, settings, functions)(Ycol[:, -1]))
     c = c / W
@@ -164,6 +195,17 @@ def friction_constraints(model: BicycleModel, settings: OptimizeSettings, functi
     m = Yc.shape[1] + 1
     lb = np.concatenate([np.full(2 * m, settings.min_normal_force / W), np.zeros(2 * m)])
     return g, lb
+
+
+def friction_times(settings: OptimizeSettings) -> np.ndarray:
+    """Times [s] of the friction constraints' columns: 0, then every friction point of every interval, then T.
+
+    The last column is T again, with the handover's torque (:func:`friction_constraints`).
+    """
+    h = settings.duration / settings.nodes
+    s = friction_fractions(settings.friction_points)
+    inner = ((np.arange(settings.nodes)[:, None] + s[None, :]) * h).ravel()
+    return np.concatenate([[0.0], inner, [settings.duration]])
 
 
 def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory, functions=None,
@@ -242,7 +284,7 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
     lbg.append([v_min])
     ubg.append([np.inf])
     if settings.friction is not None:
-        g_c, lb_c = friction_constraints(model, settings, fns, y0, Ycol, U[:, 0], Ucol, compile)
+        g_c, lb_c = friction_constraints(model, settings, fns, y0, Ycol, U, compile)
         g = ca.vertcat(g, g_c)
         lbg.append(lb_c)
         ubg.append(np.full(lb_c.size, np.inf))
@@ -306,4 +348,4 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
 
 
 __all__ = ["EVERY_RANGE", "TORQUE_SCALE", "TORQUE_WEIGHT", "WARM_START_OPTIONS", "SolverStats", "check_every",
-           "end_speed_min", "friction_constraints", "solve_ocp"]
+           "end_speed_min", "friction_constraints", "friction_times", "solve_ocp"]

@@ -48,6 +48,15 @@ MIN_NORMAL_FORCE = 20.0
 #: Fraction of the friction coefficient the optimizer may use (as :data:`TRACKING_HEADROOM` for
 #: the torques): the replay tracks the optimum with feedback, whose errors move the contact forces.
 FRICTION_HEADROOM = 0.95
+#: Friction-constrained points inside each gap between consecutive points (start, tau_1, tau_2, tau_3) of an
+#: interval, besides the collocation points (:attr:`OptimizeSettings.friction_points`): 1, the midpoints.
+#: At the collocation points only, the docs' friction case (12 s, 300 intervals, mu = 0.8) held the limit
+#: at all 901 points, but its collocation polynomials, sampled 6001 times, reach a front-tyre utilization
+#: of 1.25 between them (and its replay skids at 4.99 s): the contact forces vary within an interval
+#: faster than three points see.  The midpoints double the friction constraints (3 more per interval).
+FRICTION_POINTS = 1
+#: Most friction points per gap: 4 (15 per interval, 6 times the constraints of the collocation points alone).
+MAX_FRICTION_POINTS = 4
 #: IPOPT iterations per progress line (the ``--every`` of ``bike-pin optimize``).
 EVERY_RANGE = Range(MAX_ITER_RANGE[0], MAX_ITER_RANGE[1], integer=True)
 
@@ -119,7 +128,8 @@ class OptimizeSettings(Options):
         overrides; the NLP, the compared sinusoids and the replay all run on it.
     friction : float or None
         Tyre-road friction coefficient ``mu`` (None: no limit).  Given, the NLP constrains at
-        the start and at every collocation point, at the rear and the front contact,
+        the start, at every collocation point and at ``friction_points`` points between, at the rear
+        and the front contact,
         ``|tangential| <= friction_headroom * mu * normal`` and ``normal >= min_normal_force``,
         with the exact contact forces of the model (those of :func:`bike_pin.contact_forces`);
         the replay runs with ``friction = mu`` (status ``skid`` if it needs more).
@@ -127,6 +137,12 @@ class OptimizeSettings(Options):
         Fraction of ``mu`` the optimizer may use (:data:`FRICTION_HEADROOM`).
     min_normal_force : float
         Least normal force at each contact with a friction limit [N] (:data:`MIN_NORMAL_FORCE`).
+    friction_points : int
+        With a friction limit, the constraints also hold at this many points evenly inside each gap
+        between consecutive points (the start, tau_1, tau_2, tau_3) of every interval, on the
+        interval's collocation polynomial and the linear torques
+        (:func:`~bike_pin.studies.optimal_gait.nlp.friction_constraints`); 0 to
+        :data:`MAX_FRICTION_POINTS`, default :data:`FRICTION_POINTS` (1: the midpoints).
     coarse_nodes : int
         Collocation intervals of a first, coarse solve from the sinusoid's warm start (0, the
         default: none).  Given, the coarse optimum, resampled on ``nodes`` intervals
@@ -184,6 +200,9 @@ class OptimizeSettings(Options):
                                       "use", "-", low=0.0, low_open=True, high=1.0)
     min_normal_force: float = option(MIN_NORMAL_FORCE, "least normal force at each contact with --friction", "N",
                                      low=0.0, low_open=True, high=1e4)
+    friction_points: int = option(FRICTION_POINTS, "friction-constrained points inside each gap between an "
+                                  "interval's start and its Radau points, and between those (0: at the "
+                                  "collocation points only)", kind="int", low=0, high=MAX_FRICTION_POINTS)
     coarse_nodes: int = option(0, "collocation intervals of a first, coarse solve whose optimum, resampled, starts "
                                "the solve on --nodes (0: none)", kind="int", low=0, high=NODES_RANGE[1])
     max_iter: int = option(1000, "IPOPT iteration limit (of each solve)", kind="int", low=MAX_ITER_RANGE[0],
@@ -235,6 +254,7 @@ class OptimizeSettings(Options):
         return {"max_steer_torque": self.max_steer_torque, "max_lean_torque": self.max_lean_torque}
 
 
-__all__ = ["END_SPEED_FACTOR", "EVERY_RANGE", "FRICTION_HEADROOM", "MAX_ANGLE", "MAX_HORIZON", "MAX_NODES_PER_SECOND",
+__all__ = ["END_SPEED_FACTOR", "EVERY_RANGE", "FRICTION_HEADROOM", "FRICTION_POINTS", "MAX_FRICTION_POINTS",
+           "MAX_ANGLE", "MAX_HORIZON", "MAX_NODES_PER_SECOND",
            "MAX_RATE", "MIN_HORIZON", "MIN_NORMAL_FORCE", "MIN_TORQUE_LIMIT", "SETTLE_TIME", "TRACKING_HEADROOM",
            "OptimizeError", "OptimizeSettings"]

@@ -44,7 +44,10 @@ class OptimalGait:
         The friction the optimum needs at its start and collocation points
         (:func:`~bike_pin.studies.optimal_gait.friction.friction_needs`), and ``points_over_friction``:
         the number of those points whose utilization exceeds ``settings.friction`` (0 without one),
-        ``handover_utilization``: at T under io-phi-rho's torque.
+        ``handover_utilization``: at T under io-phi-rho's torque; with a friction limit,
+        ``friction_points``: ``per_gap`` (``settings.friction_points``), ``points``,
+        ``points_over_friction``, ``peak_utilization`` and ``min_normal_force`` at the start and every
+        point the NLP constrains (the collocation points and those between them).
     coarse_stats, coarse_speed : SolverStats, float or None
         The first, coarse solve's outcome and ``V(T)`` [m/s] (``settings.coarse_nodes``; None without).
     sinusoid : dict or None
@@ -228,6 +231,15 @@ def optimize_propulsion(params="seed", settings: OptimizeSettings | None = None,
     mu = settings.friction
     nlp_friction["points_over_friction"] = 0 if mu is None else int(np.sum(np.any(utilization(cc) > mu, axis=1)))
     nlp_friction["points"] = int(len(tc))
+    if mu is not None:
+        # at every point the NLP constrains: the collocation points and those between (settings.friction_points)
+        tf, cf = trajectory_contact(model, traj, fns, settings.friction_points)
+        uf = utilization(cf)
+        nlp_friction["friction_points"] = {
+            "per_gap": settings.friction_points, "points": int(len(tf)),
+            "points_over_friction": int(np.sum(np.any(uf > mu, axis=1))),
+            "peak_utilization": {w: float(np.max(uf[:, i])) for i, w in enumerate(("rear", "front"))},
+            "min_normal_force": {w: float(np.min(cf[:, 0, i])) for i, w in enumerate(("rear", "front"))}}
     # at T under io-phi-rho's torque (the handover; constrained with a friction limit too)
     ch = np.asarray(handover_contact_function(model, settings, fns)(traj.Y[-1])).reshape(1, 3, 2)
     nlp_friction["handover_utilization"] = dict(zip(("rear", "front"), map(float, utilization(ch)[0])))

@@ -209,13 +209,26 @@ def radau_coefficients(degree: int = DEGREE):
     return tau, C
 
 
-def _lagrange_basis(tau: np.ndarray, s: float) -> np.ndarray:
+def lagrange_basis(tau: np.ndarray, s: float) -> np.ndarray:
+    """The Lagrange basis over the points ``tau`` (an interval's start and Radau points) at fraction ``s``."""
     L = np.ones(len(tau))
     for j in range(len(tau)):
         for r in range(len(tau)):
             if r != j:
                 L[j] *= (s - tau[r]) / (tau[j] - tau[r])
     return L
+
+
+def friction_fractions(points: int, degree: int = DEGREE) -> np.ndarray:
+    """Fractions of an interval in (0, 1] where the friction constraints hold, increasing.
+
+    The Radau points tau_1..tau_d and ``points`` more evenly inside each gap between consecutive
+    points of (0, tau_1, ..., tau_d): with 1, the midpoints.  The interval's start is the previous
+    interval's last Radau point (the first interval's is the start of the run, constrained apart).
+    """
+    tau_c, _ = radau_coefficients(degree)
+    inner = [a + (b - a) * j / (points + 1) for a, b in zip(tau_c[:-1], tau_c[1:]) for j in range(1, points + 1)]
+    return np.sort(np.concatenate([tau_c[1:], inner]))
 
 
 def state_indices(model: BicycleModel):
@@ -287,6 +300,11 @@ class Trajectory:
         tau, _ = radau_coefficients(self.degree)
         return (np.arange(self.N)[:, None] * self.h + tau[1:][None, :] * self.h).ravel()
 
+    def t_friction(self, points: int) -> np.ndarray:
+        """Times [s] of the friction points after the start (:func:`friction_fractions`), shape (N * m,)."""
+        s = friction_fractions(points, self.degree)
+        return ((np.arange(self.N)[:, None] + s[None, :]) * self.h).ravel()
+
     def locate(self, t: float):
         """``(k, s)``: the interval ``k`` that holds ``t`` and the fraction ``s`` of it (clamped to [0, T])."""
         x = min(max(t / self.h, 0.0), float(self.N))
@@ -315,7 +333,7 @@ class Trajectory:
         """State at ``t`` from the collocation polynomial of its interval."""
         k, s = self.locate(t)
         tau, _ = radau_coefficients(self.degree)
-        L = _lagrange_basis(tau, s)
+        L = lagrange_basis(tau, s)
         start = self.y0 if k == 0 else self.Y[k * self.degree - 1]
         pts = np.vstack([start, self.Y[k * self.degree:(k + 1) * self.degree]])
         return L @ pts
@@ -363,5 +381,6 @@ def constraint_residuals(model: BicycleModel, traj: Trajectory, functions=None) 
 
 
 __all__ = ["DEGREE", "Trajectory", "casadi_module", "constraint_residuals", "contact_function",
-           "contact_point_function", "dynamics_functions", "forward_speed_row", "model_rhs", "point_functions",
+           "contact_point_function", "dynamics_functions", "forward_speed_row", "friction_fractions",
+           "lagrange_basis", "model_rhs", "point_functions",
            "radau_coefficients", "state_indices", "trajectory_from_run"]
