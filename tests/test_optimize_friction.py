@@ -83,7 +83,9 @@ def test_friction_needs_counts_time_above_the_limits():
 def pair():
     """The small problem without and with the friction limit (the seed's gait as warm start)."""
     free = op.optimize_propulsion("seed", _settings())
-    held = op.optimize_propulsion("seed", _settings(friction=MU, friction_headroom=HEADROOM))
+    # held at the collocation points only (friction_points=0), the problem this test's HEADROOM and its
+    # tracking bound were set on; the default, with the midpoints too, is the coarse test's below
+    held = op.optimize_propulsion("seed", _settings(friction=MU, friction_headroom=HEADROOM, friction_points=0))
     return free, held
 
 
@@ -139,6 +141,12 @@ def test_a_coarse_solve_starts_the_fine_one_and_the_fine_one_converges_within_th
     assert og.trajectory.N == N_SMALL and og.nlp_friction["points"] == 1 + 3 * N_SMALL
     assert og.nlp_friction["points_over_friction"] == 0
     assert max(og.nlp_friction["peak_utilization"].values()) <= MU * HEADROOM + 1e-6
+    # and between them: the default friction_points (1, the midpoints) holds at 6 points per interval
+    fp = og.nlp_friction["friction_points"]
+    assert og.settings.friction_points == op.FRICTION_POINTS == fp["per_gap"] == 1
+    assert fp["points"] == 1 + 6 * N_SMALL and fp["points_over_friction"] == 0
+    assert max(fp["peak_utilization"].values()) <= MU * HEADROOM + 1e-6
+    assert min(fp["min_normal_force"].values()) >= og.settings.min_normal_force - 1e-3
     cs = og.summary()["coarse_solve"]
     assert cs["nodes"] == N_SMALL // 2 and cs["solver_success"] is True
     assert cs["iterations"] == og.coarse_stats.iterations
