@@ -8,7 +8,7 @@
 Re-exports only, each made on first use (PEP 562): the URDF text (``bike-pin urdf``) needs no
 Pinocchio, which the structure imports.
 """
-import importlib
+from ..util.lazy import lazy_exports
 
 #: Public name -> the submodule that defines it (imported on first access).
 _LAZY = {
@@ -22,14 +22,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module("." + module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

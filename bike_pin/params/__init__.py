@@ -14,7 +14,7 @@
 Re-exports only, each made on first use (PEP 562): the option classes that read a limit or a
 resistance (and so ``bike-pin --help``) import no NumPy, which the parameter sets need.
 """
-import importlib
+from ..util.lazy import lazy_exports
 
 #: Public name -> the submodule that defines it (imported on first access).
 _LAZY = {
@@ -36,14 +36,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module("." + module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

@@ -20,7 +20,7 @@ meshcat commands).
 Re-exports only, each made on first use (PEP 562): the command line's parser reads
 :mod:`.limits` without NumPy or meshcat.
 """
-import importlib
+from ..util.lazy import lazy_exports
 
 # imported now (standard library only): the function ``screenshot`` shares its name with its module, and a
 # lazy import of the module would bind the module to this package's name ``screenshot``
@@ -40,14 +40,4 @@ __all__ = ["CHROMIUM_FLAGS", "find_chromium", "screenshot"]
 __all__ += sorted(_LAZY)
 
 
-def __getattr__(name):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module("." + module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

@@ -7,7 +7,7 @@
 Re-exports only, each made on first use (PEP 562): importing :mod:`bike_pin.util.ranges` (as the
 command line's parser does) does not import NumPy, which :mod:`~bike_pin.util.jsonable` needs.
 """
-import importlib
+from .lazy import lazy_exports
 
 #: Public name -> the submodule that defines it (imported on first access).
 _LAZY = {
@@ -19,14 +19,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module("." + module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

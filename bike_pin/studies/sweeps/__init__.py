@@ -18,7 +18,7 @@ which the options, the specs and the command line's parser do without.
 """
 from __future__ import annotations
 
-import importlib
+from ...util.lazy import lazy_exports
 
 #: Public name -> the submodule that defines it (imported on first access).
 _LAZY = {
@@ -38,14 +38,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module("." + module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
