@@ -30,19 +30,10 @@ import pinocchio as pin
 from .kinematics import LWA, cross
 from .model import BicycleData, BicycleModel, ModelError
 from .model.contracts import check_data
+from .util.lazy import lazy_function
 
-
-def dgesv(*args):
-    """LAPACK ``dgesv`` (SciPy's), imported on the first call.
-
-    The compiled path never calls it, and importing ``scipy.linalg`` costs more than a whole
-    compiled run (issue 23).  The first call rebinds this module's name to SciPy's function, so
-    later calls go straight to LAPACK.
-    """
-    from scipy.linalg.lapack import dgesv as lapack
-
-    globals()["dgesv"] = lapack
-    return lapack(*args)
+#: LAPACK ``dgesv`` (SciPy's), imported on the first call (the compiled path never calls it).
+dgesv = lazy_function("scipy.linalg.lapack", "dgesv", globals())
 
 
 #: A_k is called singular when an entry of A_k^{-1} [A_d | I] exceeds this

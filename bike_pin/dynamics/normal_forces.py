@@ -46,20 +46,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..model import BicycleModel, ModelError
+from ..util.lazy import lazy_function
 from .resistance import ResistanceForces
 
-
-def dposv(*args):
-    """LAPACK ``dposv`` (SciPy's), imported on the first call.
-
-    The compiled path never calls it, and importing ``scipy.linalg`` costs more than a whole
-    compiled run (issue 23).  The first call rebinds this module's name to SciPy's function, so
-    later calls go straight to LAPACK.
-    """
-    from scipy.linalg.lapack import dposv as lapack
-
-    globals()["dposv"] = lapack
-    return lapack(*args)
+#: LAPACK ``dposv`` (SciPy's), imported on the first call (the compiled path never calls it).
+dposv = lazy_function("scipy.linalg.lapack", "dposv", globals())
 
 
 #: Rows of the contact-force vector ``C`` (shape (6,)): normal, longitudinal, lateral; rear, front.

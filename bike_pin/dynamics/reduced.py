@@ -36,21 +36,12 @@ from ..kinematics import closure_coordinates, holonomic_residual, project_config
 from ..model import BicycleData, BicycleModel, ModelError
 from ..model.contracts import check_model, check_state, check_tau, raise_unless_admissible
 from ..nullspace import drift_from_data, fill_constraint_rows, solve_k
+from ..util.lazy import lazy_function
 from .normal_forces import ContactForces, contact_from_affine, dissipation_rates, solve_with_resistance, subtree_terms
 from .resistance import ResistanceForces, resistance_forces
 
-
-def dposv(*args):
-    """LAPACK ``dposv`` (SciPy's), imported on the first call.
-
-    The compiled path never calls it, and importing ``scipy.linalg`` costs more than a whole
-    compiled run (issue 23).  The first call rebinds this module's name to SciPy's function, so
-    later calls go straight to LAPACK.
-    """
-    from scipy.linalg.lapack import dposv as lapack
-
-    globals()["dposv"] = lapack
-    return lapack(*args)
+#: LAPACK ``dposv`` (SciPy's), imported on the first call (the compiled path never calls it).
+dposv = lazy_function("scipy.linalg.lapack", "dposv", globals())
 
 
 class ReducedTerms:

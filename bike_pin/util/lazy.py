@@ -3,7 +3,9 @@
 A package whose ``__init__`` re-exports names of its submodules, some heavy to import (Pinocchio,
 SciPy, NumPy), maps each public name to the submodule that defines it and lets :func:`lazy_exports`
 write the two module hooks; the first access imports the submodule and keeps the value in the
-package's namespace.  Standard library only.
+package's namespace.  :func:`lazy_function` does the same for one function of a heavy module
+(SciPy's LAPACK wrappers on the numpy backend's path): imported on the first call, then called
+directly.  Standard library only (what they import, they import when first used).
 """
 from __future__ import annotations
 
@@ -39,4 +41,23 @@ def lazy_exports(package: str, table: Mapping[str, str], namespace: dict) -> tup
     return __getattr__, __dir__
 
 
-__all__ = ["lazy_exports"]
+def lazy_function(module: str, name: str, namespace: dict) -> Callable:
+    """A stand-in for ``module.name`` in ``namespace`` that imports it on its first call.
+
+    The first call binds ``namespace[name]`` to the real function and calls it, so later calls
+    (looked up in the module's globals) go straight to it.  Used as
+    ``dposv = lazy_function("scipy.linalg.lapack", "dposv", globals())``: the compiled path never calls
+    LAPACK from Python, and importing ``scipy.linalg`` costs more than a whole compiled run.
+    """
+
+    def first_call(*args, **kwargs):
+        real = getattr(importlib.import_module(module), name)
+        namespace[name] = real
+        return real(*args, **kwargs)
+
+    first_call.__name__ = first_call.__qualname__ = name
+    first_call.__doc__ = f"``{module}.{name}``, imported on the first call."
+    return first_call
+
+
+__all__ = ["lazy_exports", "lazy_function"]
