@@ -6,23 +6,12 @@ import numpy as np
 import pytest
 from helpers import free_run
 
-from bike_pin.cli import main
-
 
 @pytest.fixture(scope="module")
 def seed():
     from bike_pin import build_model
 
     return build_model("seed")
-
-
-@pytest.fixture(scope="module")
-def run_file(tmp_path_factory):
-    """A 1 s free run saved by the CLI."""
-    d = tmp_path_factory.mktemp("run")
-    f = d / "run.npz"
-    assert main(["simulate", "free", "--duration", "1", "--out", str(f), "--quiet", "--json"]) == 0
-    return f
 
 
 def test_api_simulate_arguments(seed):

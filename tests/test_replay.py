@@ -15,7 +15,6 @@ pytest.importorskip("meshcat")
 from helpers import files_in  # noqa: E402
 
 from bike_pin import replay  # noqa: E402
-from bike_pin.cli import main  # noqa: E402
 from bike_pin.model.urdf import COLORS  # noqa: E402
 
 CHROMIUM = replay.find_chromium()
@@ -250,15 +249,6 @@ def test_harness_reports_the_frozen_state(short_html, tmp_path):
     assert state["t"] == pytest.approx(1.5)
     assert state["actions"] > 5
     assert not math.isnan(state["positions"]["psi_r"][0])
-
-
-@pytest.fixture(scope="module")
-def run_file(tmp_path_factory):
-    """A 1 s free run saved by the CLI."""
-    d = tmp_path_factory.mktemp("run")
-    f = d / "run.npz"
-    assert main(["simulate", "free", "--duration", "1", "--out", str(f), "--quiet", "--json"]) == 0
-    return f
 
 
 def test_replay_size_bounded_before_writing(tmp_path, run_file):
