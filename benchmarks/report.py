@@ -63,6 +63,9 @@ def readme_table(res: dict) -> str:
         la = m.get("runs_load_average") or m.get("load_average")
         lines += ["", f"Load average (1, 5, 15 min) when the runs were measured: {', '.join(f'{x:.2f}' for x in la)} "
                       f"on {m['cores']} cores (a shared machine: other work ran beside them)."]
+    def load_before(la):
+        return f"; load average before {', '.join(f'{x:.2f}' for x in la)}" if la else ""
+
     s441 = res.get("sweep_441")
     if s441:
         la = s441.get("load_average_before")
@@ -72,7 +75,7 @@ def readme_table(res: dict) -> str:
                       "and worker warm-up included; each worker's first point "
                       + ", ".join(f"{x:.3f}" for x in s441["first_point_s"]) + " s, its later points' median "
                       + ", ".join(f"{x:.3f}" for x in s441["later_point_median_s"]) + " s"
-                      + (f"; load average before {', '.join(f'{x:.2f}' for x in la)}" if la else "") + "."]
+                      + load_before(la) + "."]
     c441 = res.get("cruise_441")
     if c441:
         la = c441.get("load_average_before")
@@ -81,7 +84,7 @@ def readme_table(res: dict) -> str:
                       f"{c441['simulated_s']:.0f} s simulated), on {c441['workers']} workers "
                       f"(`python benchmarks/run.py --cruise-441`): {c441['wall_s']:.1f} s wall "
                       f"({c441['points_per_s']:.1f} points/s), cluster start included"
-                      + (f"; load average before {', '.join(f'{x:.2f}' for x in la)}" if la else "") + "."]
+                      + load_before(la) + "."]
     sw = res.get("sweep")
     if sw:
         lines += ["", f"| sweep ({sw['points']} propulsion runs of {sw['duration_s']:g} s, "
