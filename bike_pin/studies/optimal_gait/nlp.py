@@ -208,6 +208,40 @@ def friction_times(settings: OptimizeSettings) -> np.ndarray:
     return np.concatenate([[0.0], inner, [settings.duration]])
 
 
+def run_ipopt(ca, name: str, x, J, g, x0, xbounds, gbounds, settings, *, options: dict | None = None,
+              progress=None, every=None) -> tuple[np.ndarray, SolverStats]:
+    """Solve ``min J(x)`` s.t. ``lbg <= g(x) <= ubg``, ``lbx <= x <= ubx`` with IPOPT from ``x0``.
+
+    The one IPOPT call of the optimal and the periodic gait: the house defaults (``settings.max_iter``,
+    ``settings.tol``, adaptive barrier, gradient-based scaling, silent), ``options`` (CasADi ``nlpsol``
+    options, e.g. :data:`WARM_START_OPTIONS`) over them, an optional ``progress`` callback every
+    ``every`` iterations. Returns the primal solution and its :class:`SolverStats` (the largest bound or
+    constraint violation measured on the solution itself).
+    """
+    (lbx, ubx), (lbg, ubg) = xbounds, gbounds
+    opts = {"ipopt.max_iter": int(settings.max_iter), "ipopt.tol": settings.tol, "ipopt.print_level": 0,
+            "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
+            "ipopt.nlp_scaling_method": "gradient-based"}
+    opts.update(options or {})
+    cb = None
+    if progress is not None:
+        cb = _Progress(ca, x.shape[0], g.shape[0], lbg, ubg, every, progress)
+        opts["iteration_callback"] = cb.callback
+    solver = ca.nlpsol(name, "ipopt", {"x": x, "f": J, "g": g}, opts)
+    wall0 = time.perf_counter()
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    wall = time.perf_counter() - wall0
+    st = solver.stats()
+    xs = np.asarray(sol["x"]).ravel()
+    gs = np.asarray(sol["g"]).ravel()
+    viol = float(max(np.max(np.maximum(np.maximum(lbg - gs, gs - ubg), 0.0)),
+                     np.max(np.maximum(np.maximum(lbx - xs, xs - ubx), 0.0))))
+    stats = SolverStats(status=str(st.get("return_status", "")), success=bool(st.get("success", False)),
+                        iterations=int(st.get("iter_count", -1)), wall_s=wall,
+                        objective=float(sol["f"]), max_violation=viol)
+    return xs, stats
+
+
 def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory, functions=None,
               v_min: float | None = None, progress=None, every: int = 10, compile: bool = True,
               ipopt_options: dict | None = None):
@@ -320,32 +354,14 @@ def solve_ocp(model: BicycleModel, settings: OptimizeSettings, warm: Trajectory,
     x0 = np.concatenate([warm.Y.T.ravel(order="F"), np.clip(warm.U, -lim, lim).T.ravel(order="F")])
     x0 = np.clip(x0, lbx, ubx)
 
-    opts = {"ipopt.max_iter": int(settings.max_iter), "ipopt.tol": settings.tol, "ipopt.print_level": 0,
-            "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
-            "ipopt.nlp_scaling_method": "gradient-based"}
-    opts.update(ipopt_options or {})
-    cb = None
-    if progress is not None:
-        cb = _Progress(ca, x.shape[0], g.shape[0], lbg, ubg, every, progress)
-        opts["iteration_callback"] = cb.callback
-    solver = ca.nlpsol("optimal_gait", "ipopt", {"x": x, "f": J, "g": g}, opts)
-    wall0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    wall = time.perf_counter() - wall0
-    st = solver.stats()
-    xs = np.asarray(sol["x"]).ravel()
-    gs = np.asarray(sol["g"]).ravel()
-    viol = float(max(np.max(np.maximum(np.maximum(lbg - gs, gs - ubg), 0.0)),
-                     np.max(np.maximum(np.maximum(lbx - xs, xs - ubx), 0.0))))
+    xs, stats = run_ipopt(ca, "optimal_gait", x, J, g, x0, (lbx, ubx), (lbg, ubg), settings,
+                          options=ipopt_options, progress=progress, every=every)
     nY = ny * N * d
     Y = xs[:nY].reshape((N * d, ny))
     Uo = xs[nY:].reshape((N + 1, nt))
     traj = Trajectory(T, warm.y0.copy(), Y, Uo, d)
-    stats = SolverStats(status=str(st.get("return_status", "")), success=bool(st.get("success", False)),
-                        iterations=int(st.get("iter_count", -1)), wall_s=wall,
-                        objective=float(sol["f"]), max_violation=viol)
     return traj, stats
 
 
 __all__ = ["EVERY_RANGE", "TORQUE_SCALE", "TORQUE_WEIGHT", "WARM_START_OPTIONS", "SolverStats", "check_every",
-           "end_speed_min", "friction_constraints", "friction_times", "solve_ocp"]
+           "end_speed_min", "friction_constraints", "friction_times", "run_ipopt", "solve_ocp"]

@@ -36,7 +36,6 @@ sinusoidal steer of the same problem (same limits), a feasible point of the gene
 """
 from __future__ import annotations
 
-import time
 import types
 from dataclasses import dataclass
 
@@ -46,7 +45,7 @@ from ...analysis.energetics import split_work
 from ...kinematics import complete_configuration
 from ...model import BicycleModel
 from .cruise_settings import CruiseSettings
-from .nlp import SolverStats
+from .nlp import SolverStats, run_ipopt
 from .settings import OptimizeError
 from .transcription import DEGREE, Trajectory, casadi_module, point_functions, radau_coefficients, state_indices
 
@@ -333,23 +332,8 @@ def solve_periodic(model: BicycleModel, settings: CruiseSettings, warm: Trajecto
     G = ca.vertcat(*g)
     lbg, ubg = np.concatenate(lbg), np.concatenate(ubg)
 
-    opts = {"ipopt.max_iter": int(settings.max_iter), "ipopt.tol": settings.tol, "ipopt.print_level": 0,
-            "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
-            "ipopt.nlp_scaling_method": "gradient-based"}
-    opts.update({f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
-    solver = ca.nlpsol("periodic_gait", "ipopt", {"x": x, "f": J, "g": G}, opts)
-    wall0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    wall = time.perf_counter() - wall0
-    st = solver.stats()
-    xs = np.asarray(sol["x"]).ravel()
-    gs = np.asarray(sol["g"]).ravel()
-    viol = float(max(np.max(np.maximum(np.maximum(lbg - gs, gs - ubg), 0.0)),
-                     np.max(np.maximum(np.maximum(lbx - xs, xs - ubx), 0.0))))
-    stats = SolverStats(status=str(st.get("return_status", "")), success=bool(st.get("success", False)),
-                        iterations=int(st.get("iter_count", -1)), wall_s=wall, objective=float(sol["f"]),
-                        max_violation=viol)
-    i = 0
+    xs, stats = run_ipopt(ca, "periodic_gait", x, J, G, x0, (lbx, ubx), (lbg, ubg), settings,
+                          options={f"ipopt.{k}": v for k, v in (ipopt_options or {}).items()})
     T, V = xs[0], xs[1]
     i = 2
     y0 = xs[i:i + ny]
