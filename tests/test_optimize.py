@@ -250,6 +250,48 @@ def test_optimize_docs_writes_the_page_from_its_cases(small, tmp_path, monkeypat
     assert "optimal_gait.md" in capsys.readouterr().out
 
 
+def test_optimizer_samples_are_the_trajectory_the_simulation_tracks(small):
+    """The optimizer's trajectory sampled as a run: the simulated optimum (which tracks it) agrees with it."""
+    from bike_pin.analysis.metrics import sample_at
+    from bike_pin.reports import optimal_gait as page
+
+    res = small.replay
+    assert page.replay_ended_early(small) is None, res.status
+    opt = page.optimizer_samples(small, res.build_model())
+    assert opt.t[0] == 0.0 and opt.t[-1] == pytest.approx(T_SMALL) and np.allclose(np.diff(opt.t), page.OPTIMIZER_DT)
+    # the states at the start are the trajectory's first state, and the torques its node torques
+    assert np.allclose(np.concatenate([opt.q[0], opt.v[0]]), small.trajectory.y0, atol=1e-12)
+    assert np.allclose(opt.tau[0], small.trajectory.U[0]) and np.allclose(opt.tau[-1], small.trajectory.U[-1])
+    # the simulation tracks the optimum: same steer to the tracking error, same input work to 2 %
+    sel = res.t <= T_SMALL + 1e-9
+    d_sim = np.interp(opt.t, res.t[sel], res.coord("delta")[sel])
+    assert np.max(np.abs(d_sim - opt.coord("delta"))) <= 2 * small.replay_summary["tracking_error_max"] + 1e-6
+    w_sim = res.work[sample_at(res, T_SMALL)]
+    assert opt.work[-1] == pytest.approx(w_sim, rel=0.02)
+
+
+def test_a_simulation_that_ended_before_T_is_described_by_the_optimizers_trajectory(small):
+    """Cut the simulated optimum at 0.3 s as a lift-off would: the page's shape figures come from the optimizer."""
+    import dataclasses
+
+    from bike_pin.reports import optimal_gait as page
+
+    res = small.replay
+    k = int(np.searchsorted(res.t, 0.3))
+    cut = dataclasses.replace(res, **{f: getattr(res, f)[:k] for f in ("t", "q", "v", "qdot", "tau", "energy", "work",
+                                                                        "holonomic_residual", "nonholonomic_residual",
+                                                                        "contact_forces", "dissipation")
+                                      if getattr(res, f) is not None}, status="lift_off")
+    og = dataclasses.replace(small, replay=cut, replay_summary={**small.replay_summary, "status": "lift_off"})
+    assert page.replay_ended_early(og) == pytest.approx(res.t[k - 1])
+    g, whole = page.gait_features(og), page.gait_features(small)
+    assert g["source"] == "optimizer" and whole["source"] == "simulation" and whole["replay_end"] is None
+    # the optimizer's trajectory is the one the whole simulation tracked: the same shape, not 0.3 s of it
+    assert g["f_dominant"] == pytest.approx(whole["f_dominant"], abs=1 / T_SMALL + 1e-9)
+    assert g["steer_max"] == pytest.approx(whole["steer_max"], abs=0.02)
+    assert page._until(og) == f" (until lift_off at {res.t[k - 1]:.2f} s)" and page._until(small) == ""
+
+
 def test_optimal_gait_doc_is_generated_and_its_figures_exist():
     import re
     from pathlib import Path

@@ -9,7 +9,9 @@ proof by simulation meets its tolerances.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import re
+import types
 
 import numpy as np
 import pytest
@@ -66,6 +68,51 @@ def test_cli_flags_are_the_cruise_settings_fields():
 def test_cli_bad_input_is_one_line_exit_2(capsys, argv, match):
     code, _, err = cli(capsys, argv)
     assert_one_line_error(code, err, match)
+
+
+@dataclasses.dataclass
+class _FakeGait:
+    stats: object
+    trajectory: object
+    period: float = 1.0
+    speed: float = 1.0
+    power: float = 1.0
+    nlp_power: float = 1.0
+
+
+@pytest.mark.parametrize("coarse_ok", [True, False])
+def test_a_fine_solve_that_fails_from_the_coarse_optimum_is_solved_once_more_with_the_small_barrier(monkeypatch,
+                                                                                                   coarse_ok):
+    """The second fine solve starts from the same coarse optimum with WARM_START_IPOPT; its cost is both solves'.
+
+    Without a converged coarse solve there is no optimum to start again from: one fine solve.
+    """
+    from bike_pin.studies.optimal_gait import cruise
+    from bike_pin.studies.optimal_gait.nlp import SolverStats
+
+    calls = []
+
+    def fake_solve(model, settings, warm, fns, sinusoid=False, ipopt_options=None):
+        calls.append((settings.nodes, warm, ipopt_options))
+        ok = coarse_ok if settings.nodes == 12 else ipopt_options is not None
+        st = SolverStats(status="Solve_Succeeded" if ok else "Maximum_Iterations_Exceeded", success=ok,
+                         iterations=10 * len(calls), wall_s=1.0, objective=0.0, max_violation=0.0)
+        return _FakeGait(stats=st, trajectory=types.SimpleNamespace(N=settings.nodes))
+
+    monkeypatch.setattr(cruise, "solve_periodic", fake_solve)
+    monkeypatch.setattr(cruise, "resample_period", lambda w, n: types.SimpleNamespace(N=n, source=w))
+    s = og.CruiseSettings(speed=1.0, nodes=40, coarse_nodes=12)
+    lines = []
+    g = cruise._solve(None, s, types.SimpleNamespace(N=12), None, True, "best sinusoid", lines.append)
+    assert cruise.WARM_START_IPOPT == {"mu_strategy": "monotone", "mu_init": 1e-5}
+    if coarse_ok:
+        assert [(n, o) for n, _, o in calls] == [(12, None), (40, None), (40, cruise.WARM_START_IPOPT)]
+        assert calls[1][1] is calls[2][1]  # the same resampled coarse optimum
+        assert g.stats.success and g.stats.iterations == 20 + 30 and g.stats.wall_s == 2.0
+        assert "again from the coarse optimum, barrier started at 1e-05" in lines[-1]
+    else:
+        assert [(n, o) for n, _, o in calls] == [(12, None), (40, None)]
+        assert not g.stats.success and g.stats.iterations == 20 and len(lines) == 2
 
 
 def test_radau_weights_integrate_polynomials_exactly():

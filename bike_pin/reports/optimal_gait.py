@@ -56,8 +56,10 @@ CASES = (("unlimited", (math.inf, math.inf), None, None, {}),
 #: 75-interval problem converges from it in 168 iterations (4.61 m/s), and from its optimum the
 #: 300-interval solve passes 5 m/s in about 100 iterations.
 COARSE_DIVISOR = 4
-#: IPOPT's iteration limit of that case's solves: its 300-interval solve converged (Solve_Succeeded) in
-#: 1214 iterations from the 75-interval optimum, past the default 1000.
+#: IPOPT's iteration limit of that case's solves: with the friction constraints at the collocation points
+#: only, its 300-interval solve converged (Solve_Succeeded) in 1214 iterations from the 75-interval
+#: optimum, past the default 1000; with them also between the points (``friction_points`` = 1, the
+#: default) the page's run needs 330 (coarse) and 288 (fine): the limit is left as a margin.
 FRICTION_MAX_ITER = 1500
 
 
@@ -91,7 +93,11 @@ def _mean_power(res, T) -> float:
 
 
 def plot_gait(og, path, title: str = None) -> None:
-    """Steer, lean, roll, speed, torques, friction utilization, normal forces, steer spectrum: optimum vs sinusoid."""
+    """Steer, lean, roll, speed, torques, friction utilization, normal forces, steer spectrum: optimum vs sinusoid.
+
+    The optimizer's own steer, lean, roll and speed are drawn dotted beside the simulated optimum (they
+    part where the simulation ends early, a wheel lifting off).
+    """
     plt = pyplot()
     model = og.replay.build_model()
     T = og.settings.duration
@@ -116,6 +122,11 @@ def plot_gait(og, path, title: str = None) -> None:
         ax[3, 0].plot(t, util[:, 1], c, lw=0.8, ls="--")
         ax[3, 1].plot(t, res.contact_forces[sel, 0, 0], c, lw=0.8)
         ax[3, 1].plot(t, res.contact_forces[sel, 0, 1], c, lw=0.8, ls="--")
+    opt = optimizer_samples(og, model)  # the optimizer's own trajectory, beside its simulation
+    ax[0, 0].plot(opt.t, opt.coord("delta"), "k", lw=0.6, ls=":", label="optimizer")
+    ax[0, 1].plot(opt.t, opt.coord("rho"), "k", lw=0.6, ls=":")
+    ax[1, 0].plot(opt.t, opt.coord("phi_r"), "k", lw=0.6, ls=":")
+    ax[1, 1].plot(opt.t, model.forward_speed(opt.v), "k", lw=0.6, ls=":")
     ax[1, 1].plot([T], [og.optimal_speed], "kx", label="optimizer V(T)")
     ax[1, 1].axhline(og.v_min, color="0.6", lw=0.8, ls=":", label="end speed bound")
     ax[3, 0].set_ylim(0.0, 2.0)  # a wheel that unloads sends the utilization to infinity
@@ -148,10 +159,49 @@ def plot_gait(og, path, title: str = None) -> None:
     plt.close(fig)
 
 
+#: Sampling step of the optimizer's trajectory where its simulation ended before T [s] (the replay's own).
+OPTIMIZER_DT = 0.01
+
+
+def replay_ended_early(og) -> float | None:
+    """The time [s] at which the simulated optimum ended before T (``lift_off``, ``skid``, ...), else None."""
+    t_end = float(og.replay.t[-1])
+    return t_end if t_end < og.settings.duration - 1e-9 else None
+
+
+def optimizer_samples(og, model, dt: float = OPTIMIZER_DT):
+    """The optimizer's own trajectory sampled every ``dt`` until T, as a run: ``t``, ``q``, ``v``, ``tau``, ``work``.
+
+    States from the collocation polynomials, torques linear between the nodes, the input work the
+    trapezoidal integral of ``tau . (delta_dot, rho_dot)``; ``coord``/``speed`` by name as on a
+    :class:`~bike_pin.simulation.SimulationResult`.  What the page describes when the simulation of
+    the optimum ended before T.
+    """
+    import types
+
+    tr = og.trajectory
+    t = np.linspace(0.0, tr.duration, int(round(tr.duration / dt)) + 1)
+    Y = np.array([tr.y(x) for x in t])
+    tau = np.array([tr.u(x) for x in t])
+    q, v = Y[:, :model.nq], Y[:, model.nq:]
+    rates = np.column_stack([v[:, model.v_names.index(n)] for n in model.tau_names])
+    p = np.sum(tau * rates, axis=1)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
+    q_names, v_names = og.replay.q_names, og.replay.v_names
+    return types.SimpleNamespace(t=t, q=q, v=v, tau=tau, work=work, q_names=q_names, v_names=v_names,
+                                 coord=lambda n: q[:, q_names.index(n)], speed=lambda n: v[:, v_names.index(n)])
+
+
 def gait_features(og) -> dict:
-    """Shape of the simulated optimum until T: frequency, harmonics, time at the bounds."""
+    """Shape of the simulated optimum until T: frequency, harmonics, time at the bounds.
+
+    Where the simulation ended before T (a wheel lifted off, a tyre skidded), of the optimizer's
+    trajectory instead (:func:`optimizer_samples`): a fraction of a second of simulation has no
+    frequency to speak of.  ``source`` says which (``simulation`` or ``optimizer``).
+    """
     T = og.settings.duration
-    res = og.replay
+    early = replay_ended_early(og)
+    res = og.replay if early is None else optimizer_samples(og, og.replay.build_model())
     sel = res.t <= T + 1e-9
     t, d = res.t[sel], res.coord("delta")[sel]
     f, A = spectrum(t, d)
@@ -166,7 +216,8 @@ def gait_features(og) -> dict:
             "roll_max": float(np.max(np.abs(res.coord("phi_r")[sel]))),
             "lean_max": float(np.max(np.abs(res.coord("rho")[sel]))),
             "lean_f_dominant": _dominant(t, res.coord("rho")[sel]),
-            "mean_power": _mean_power(res, T)}
+            "mean_power": _mean_power(res, T), "source": "simulation" if early is None else "optimizer",
+            "replay_end": early}
 
 
 def sinusoid_features(og) -> dict:
@@ -249,8 +300,9 @@ def optimal_gait_markdown(rows) -> str:
         limtxt = "none" if not np.isfinite(lim[0]) else f"{lim[0]:g} / {lim[1]:g}"
         head = f"| {name} | {limtxt} | {_resistance_name(og)} | {_mu(og.settings.friction)}"
         L.append(f"{head} | optimal | {og.optimal_speed:.4f} | {_speed(rs['simulated_speed'])} | "
-                 f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f} | {rs['peak_tau_delta']:.1f} | "
-                 f"{rs['peak_tau_rho']:.1f} | {rs['tracking_error_max']:.2e} | {og.stats.status}, "
+                 f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f}{_until(og)} | "
+                 f"{rs['peak_tau_delta']:.1f}{_until(og)} | {rs['peak_tau_rho']:.1f}{_until(og)} | "
+                 f"{rs['tracking_error_max']:.2e}{_until(og)} | {og.stats.status}, "
                  f"{og.stats.iterations} it, {og.stats.wall_s:.0f} s{_coarse_text(og)} |")
         s = og.sinusoid
         if s is None:
@@ -275,9 +327,15 @@ def optimal_gait_markdown(rows) -> str:
     for name, lim, og, fig in rows:
         T = og.settings.duration
         rs = og.replay_summary
-        f_opt = dominant_frequency(og.replay, T)
-        line = (f"**{name}**: simulated V(T) = {_speed(rs['simulated_speed'])} m/s against the optimizer's "
-                f"{og.optimal_speed:.4f} m/s; dominant steer frequency {f_opt:.2f} Hz")
+        feat = gait_features(og)
+        if feat["source"] == "simulation":
+            line = (f"**{name}**: simulated V(T) = {_speed(rs['simulated_speed'])} m/s against the optimizer's "
+                    f"{og.optimal_speed:.4f} m/s; dominant steer frequency {feat['f_dominant']:.2f} Hz")
+        else:
+            line = (f"**{name}**: the simulation ended `{rs['status']}` at t = {feat['replay_end']:.2f} s, before T, "
+                    f"so no simulated V(T) (the optimizer's {og.optimal_speed:.4f} m/s is not a motion on the "
+                    f"ground); the optimizer's trajectory has a dominant steer frequency of "
+                    f"{feat['f_dominant']:.2f} Hz")
         if og.sinusoid is not None and og.sinusoid["speed_at_T"]:
             sp = og.sinusoid["speed_at_T"]
             f_sin = dominant_frequency(og.sinusoid_run, T)
@@ -298,6 +356,12 @@ def optimal_gait_markdown(rows) -> str:
     L += friction_section(rows)
     L += ["## What the optimum does differently", "", _paragraph(rows), ""]
     return "\n".join(L)
+
+
+def _until(og) -> str:
+    """The table's mark on a simulated figure of an optimum whose simulation ended before T."""
+    early = replay_ended_early(og)
+    return "" if early is None else f" (until {og.replay_summary['status']} at {early:.2f} s)"
 
 
 def _coarse_text(og) -> str:
@@ -371,7 +435,11 @@ def _paragraph(rows) -> str:
     for name, lim, og, fig in rows:
         g = gait_features(og)
         sn = sinusoid_features(og) if reference_run(og) is not None else None
-        txt = (f"*{name}*: the steer's dominant frequency is {g['f_dominant']:.2f} Hz")
+        txt = f"*{name}*"
+        if g["source"] == "optimizer":
+            txt += (f" (the optimizer's trajectory: its simulation ended {og.replay_summary['status']} at "
+                    f"{g['replay_end']:.2f} s)")
+        txt += f": the steer's dominant frequency is {g['f_dominant']:.2f} Hz"
         if sn is not None:
             same = abs(g["f_dominant"] - sn["f_dominant"]) < 0.15
             txt += (f" ({'about the same as' if same else 'against'} the sinusoid's {sn['f_dominant']:.2f} Hz)")
@@ -397,7 +465,8 @@ def _paragraph(rows) -> str:
     return ("The sinusoid swings the handlebars smoothly at one frequency and leaves the lean to a linear "
             "balance loop; the optimum swings the steer wider, out to its 0.8 rad stop, shapes steer and lean "
             "torques itself instead of through a fixed loop, and puts in far more work per cycle. In numbers "
-            "(the simulated optimum until T):\n\n- " + "\n- ".join(out) +
+            "(the simulated optimum until T; where its simulation ended before T, the optimizer's own trajectory, "
+            f"sampled every {OPTIMIZER_DT:g} s, marked):\n\n- " + "\n- ".join(out) +
             "\n\nThe speed of the optimum oscillates within each cycle once the roll swings are large; the "
             "optimizer maximizes the speed at the instant T, and io-phi-rho then settles the bicycle at the final "
             "speed of the table. IPOPT finds a local optimum: the result depends on the warm start (the best "
@@ -406,5 +475,6 @@ def _paragraph(rows) -> str:
 
 
 __all__ = ["CASES", "COARSE_DIVISOR", "DRY_ASPHALT_FRICTION", "FRICTION_MAX_ITER", "HUMAN_BOUNDS", "coarse_nodes",
-           "dominant_frequency", "friction_section", "gait_features", "optimal_gait_markdown", "plot_gait",
+           "OPTIMIZER_DT", "dominant_frequency", "friction_section", "gait_features", "optimal_gait_markdown",
+           "optimizer_samples", "plot_gait", "replay_ended_early",
            "reference_friction", "reference_run", "sinusoid_features", "spectrum", "write_optimal_gait_page"]

@@ -6,13 +6,15 @@
    (:func:`~bike_pin.studies.optimal_gait.periodic.solve_periodic` with ``sinusoid=True``): same
    model, resistance, limits and friction, so the comparison is like for like; solved on the coarse
    mesh, then on the fine one from the coarse optimum
-   (:func:`~bike_pin.studies.optimal_gait.periodic.resample_period`).
+   (:func:`~bike_pin.studies.optimal_gait.periodic.resample_period`; should that not converge, once
+   more from the coarse optimum with :data:`WARM_START_IPOPT`).
 3. The optimum: the same NLP without the restriction on the fine mesh, warm-started from the best
    sinusoid (a feasible point of it, so the optimum's power is at most the sinusoid's).
 4. The proof: :func:`~bike_pin.studies.optimal_gait.periodic_proof.replay_periodic`.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +27,7 @@ from ...scenarios import RunOptions
 from ...scenarios.resistance import scenario_model
 from ...util.jsonable import to_jsonable
 from .cruise_settings import CruiseSettings
+from .nlp import WARM_START_OPTIONS
 from .periodic import CONTACT_ROWS, PeriodicGait, guess_period, resample_period, solve_periodic, steer_harmonics
 from .periodic_proof import replay_periodic
 from .settings import OptimizeError
@@ -163,22 +166,46 @@ def _coarse(settings: CruiseSettings) -> int:
     return c if 0 < c < settings.nodes else settings.nodes
 
 
+#: IPOPT options of the second fine solve from the coarse optimum, when the first (default options) did
+#: not converge: the barrier starts small and decreases monotonically (the coarse optimum is near the
+#: fine one; the adaptive barrier may first move away from it).  The 40-interval best sinusoid at
+#: 1.45 m/s of ``docs/steady_gaits.md`` reaches ``max_iter`` = 1000 with the defaults and converges with
+#: these (:data:`~bike_pin.studies.optimal_gait.nlp.WARM_START_OPTIONS` of the propulsion optimum,
+#: without the ``ipopt.`` prefix).  Not the first choice: the periodic NLP has several local optima in
+#: the period, and from the same start the two strategies may end in different ones.
+WARM_START_IPOPT = {k.removeprefix("ipopt."): v for k, v in WARM_START_OPTIONS.items()}
+
+
 def _solve(model, settings: CruiseSettings, warm, fns, sinusoid: bool, what: str, emit) -> PeriodicGait:
     """One problem: on the coarse mesh from ``warm`` (if any), then on the fine one from its optimum."""
     nc = _coarse(settings)
+    from_coarse = False
     if warm.N != settings.nodes and nc != settings.nodes:
         g = solve_periodic(model, settings.replace(nodes=nc), warm if warm.N == nc else resample_period(warm, nc),
                            fns, sinusoid=sinusoid)
         emit(f"{what}, {nc} nodes: {g.stats.status} after {g.stats.iterations} iterations ({g.stats.wall_s:.1f} s): "
              f"T = {g.period:.4f} s, V = {g.speed:.4f} m/s, P+ = {g.power:.4f} W")
-        warm = g.trajectory if g.stats.success else warm
+        from_coarse = g.stats.success
+        warm = g.trajectory if from_coarse else warm
     if warm.N != settings.nodes:
         warm = resample_period(warm, settings.nodes)
     g = solve_periodic(model, settings, warm, fns, sinusoid=sinusoid)
+    _fine_emit(emit, what, settings, g)
+    if from_coarse and not g.stats.success:
+        first = g.stats
+        g = solve_periodic(model, settings, warm, fns, sinusoid=sinusoid, ipopt_options=WARM_START_IPOPT)
+        _fine_emit(emit, f"{what} (again from the coarse optimum, barrier started at {WARM_START_IPOPT['mu_init']:g})",
+                   settings, g)
+        # the cost of the solution is that of both solves
+        g = dataclasses.replace(g, stats=dataclasses.replace(g.stats, iterations=first.iterations + g.stats.iterations,
+                                                             wall_s=first.wall_s + g.stats.wall_s))
+    return g
+
+
+def _fine_emit(emit, what: str, settings: CruiseSettings, g: PeriodicGait) -> None:
     emit(f"{what}, {settings.nodes} nodes: {g.stats.status} after {g.stats.iterations} iterations "
          f"({g.stats.wall_s:.1f} s): T = {g.period:.4f} s, V = {g.speed:.4f} m/s, P+ = {g.power:.4f} W "
          f"(NLP quadrature {g.nlp_power:.4f} W)")
-    return g
 
 
 def optimize_cruise(params="seed", settings: CruiseSettings | None = None, *, functions=None,
