@@ -359,3 +359,25 @@ def test_signal_saves_the_run_and_sets_the_exit_code(tmp_path, sig, code):
     assert r.status == "interrupted" and 0 < r.t[-1] < 1000 and r.rhs_evaluations > 0
     assert r.segments and r.segments[-1][0] == "main" and r.segments[-1][2] == pytest.approx(r.t[-1], abs=0.011)
     assert files_in(tmp_path) == ["run.npz"]  # no temporary file left
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, EXIT_SIGTERM), (signal.SIGINT, EXIT_SIGINT)])
+def test_a_signal_during_an_ipopt_solve_stops_the_command(tmp_path, sig, code):
+    """CasADi catches what the progress callback raises and returns; the command must stop all the same.
+
+    Before: IPOPT ended 'User_Requested_Stop' and the command went on (the replay, and in
+    optimize-docs every later case) before exiting with the signal's status.
+    """
+    p = _bike_pin(["optimize", "propulsion", "--every", "1", "--workers", "0", "--json"], tmp_path)
+    seen = []
+    for line in p.stderr:  # the signal once IPOPT iterates
+        seen.append(line)
+        if "ipopt iteration" in line:
+            break
+    assert seen and "ipopt iteration" in seen[-1], "".join(seen)[-2000:]
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == code, err
+    assert f"interrupted by {signal.Signals(sig).name}" in err and "Traceback" not in err
+    # nothing after the solve ran: no solver verdict, no replay, no summary
+    assert "ipopt:" not in err and "replay" not in err and out.strip() == ""

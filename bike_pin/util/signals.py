@@ -17,6 +17,19 @@ class Interrupted(KeyboardInterrupt):
         self.signame = signal.Signals(signum).name
 
 
+#: The signals :class:`signals_as_interrupts` turned into interrupts in this process, in order.  Code
+#: that calls into a library which catches exceptions raised in its Python callbacks (CasADi's IPOPT
+#: iteration callback turns one into ``NonIpopt_Exception_Thrown`` and returns) compares its length
+#: before and after the call and re-raises (:func:`raise_if_interrupted`).
+RECEIVED: list[int] = []
+
+
+def raise_if_interrupted(mark: int) -> None:
+    """Raise :class:`Interrupted` if a signal arrived since ``len(RECEIVED)`` was ``mark``."""
+    if len(RECEIVED) > mark:
+        raise Interrupted(RECEIVED[-1])
+
+
 class signals_as_interrupts:
     """Context manager: raise :class:`Interrupted` on SIGINT, SIGTERM and SIGHUP (main thread only).
 
@@ -37,6 +50,7 @@ class signals_as_interrupts:
     def _handler(self, signum, frame):
         if self.received is None:
             self.received = signum
+        RECEIVED.append(signum)
         raise Interrupted(signum)
 
     def __enter__(self):

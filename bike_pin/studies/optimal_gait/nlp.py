@@ -19,6 +19,7 @@ import numpy as np
 
 from ...analysis import io_phi_rho_critical_speed
 from ...model import BicycleModel
+from ...util import signals
 from .proof import handover_contact_function
 from .settings import EVERY_RANGE, OptimizeError, OptimizeSettings
 from .transcription import (
@@ -228,9 +229,13 @@ def run_ipopt(ca, name: str, x, J, g, x0, xbounds, gbounds, settings, *, options
         cb = _Progress(ca, x.shape[0], g.shape[0], lbg, ubg, every, progress)
         opts["iteration_callback"] = cb.callback
     solver = ca.nlpsol(name, "ipopt", {"x": x, "f": J, "g": g}, opts)
+    mark = len(signals.RECEIVED)
     wall0 = time.perf_counter()
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     wall = time.perf_counter() - wall0
+    # Ctrl-C or kill during the solve: raised in the progress callback, CasADi caught it and returned
+    # (NonIpopt_Exception_Thrown); the command stops as on any other interrupt
+    signals.raise_if_interrupted(mark)
     st = solver.stats()
     xs = np.asarray(sol["x"]).ravel()
     gs = np.asarray(sol["g"]).ravel()
