@@ -292,6 +292,43 @@ def test_a_simulation_that_ended_before_T_is_described_by_the_optimizers_traject
     assert page._until(og) == f" (until lift_off at {res.t[k - 1]:.2f} s)" and page._until(small) == ""
 
 
+def test_demands_of_an_optimum_are_its_simulated_power_torques_and_rates(small):
+    from bike_pin.analysis.metrics import sample_at
+    from bike_pin.reports import optimal_gait_demands as dm
+
+    d = dm.demands(small)
+    res, rs = small.replay, small.replay_summary
+    assert d["source"] == "simulation" and d["replay_end"] is None
+    pp = d["positive_power"]
+    assert pp["total"] == pytest.approx(pp["delta"] + pp["rho"], rel=1e-12)
+    # the positive work is at least the net input work until T, which the run itself integrated
+    net = res.work[sample_at(res, T_SMALL)]
+    assert pp["total"] * T_SMALL >= net - 1e-9 and net > 0
+    # the simulator saturates at the limits; the rates are the run's own
+    assert d["peak_tau"]["delta"] <= LIMITS[0] + 1e-9 and d["peak_tau"]["rho"] <= LIMITS[1] + 1e-9
+    assert d["peak_tau"]["delta"] == pytest.approx(rs["peak_tau_delta"], rel=1e-9)
+    sel = res.t <= T_SMALL + 1e-9
+    assert d["peak_rate"]["rho"] == pytest.approx(np.max(np.abs(res.speed("rho")[sel])), rel=1e-12)
+    assert d["metabolic_power"] >= pp["total"] / 0.25 - 1e-9  # 4 J of metabolism per J of positive work, at least
+
+
+def test_over_limits_names_each_limit_a_result_leaves():
+    from bike_pin.reports import optimal_gait_demands as dm
+
+    h = HUMAN_LIMITS
+    ok = {"positive_power": {"total": h.power * 0.99}, "peak_tau": {"delta": h.steer_torque, "rho": h.lean_torque},
+          "peak_rate": {"delta": h.steer_rate, "rho": h.lean_rate}, "lift_off": False, "replay_end": None,
+          "peak_utilization": 0.79}
+    assert dm.over_limits(ok) == []
+    bad = {**ok, "positive_power": {"total": 150.0}, "peak_tau": {"delta": 60.0, "rho": 100.0},
+           "peak_rate": {"delta": 1.0, "rho": 4.0}, "peak_utilization": 0.9}
+    assert dm.over_limits(bad) == ["mean positive power 150 W > 100 W", "tau_delta 60 > 50 N m",
+                                   "rho rate 4.00 > 3.14 rad/s", "friction 0.90 > 0.8"]
+    # a wheel that lifts off before T ends the gait; after T (under io-phi-rho) it is not the gait's
+    assert dm.over_limits({**ok, "lift_off": True, "replay_end": 0.16}) == ["a wheel lifts off at 0.16 s"]
+    assert dm.over_limits({**ok, "lift_off": True}) == []
+
+
 def test_optimal_gait_doc_is_generated_and_its_figures_exist():
     import re
     from pathlib import Path

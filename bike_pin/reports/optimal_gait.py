@@ -28,6 +28,7 @@ from ..studies.optimal_gait import (
     utilization,
 )
 from ..util.files import atomic_write
+from .optimal_gait_demands import OPTIMIZER_DT, demands_section, optimizer_samples, replay_ended_early
 from .optimal_gait_friction import (
     DRY_ASPHALT_FRICTION,
     friction_section,
@@ -157,39 +158,6 @@ def plot_gait(og, path, title: str = None) -> None:
     fig.tight_layout()
     save_png(fig, path)
     plt.close(fig)
-
-
-#: Sampling step of the optimizer's trajectory where its simulation ended before T [s] (the replay's own).
-OPTIMIZER_DT = 0.01
-
-
-def replay_ended_early(og) -> float | None:
-    """The time [s] at which the simulated optimum ended before T (``lift_off``, ``skid``, ...), else None."""
-    t_end = float(og.replay.t[-1])
-    return t_end if t_end < og.settings.duration - 1e-9 else None
-
-
-def optimizer_samples(og, model, dt: float = OPTIMIZER_DT):
-    """The optimizer's own trajectory sampled every ``dt`` until T, as a run: ``t``, ``q``, ``v``, ``tau``, ``work``.
-
-    States from the collocation polynomials, torques linear between the nodes, the input work the
-    trapezoidal integral of ``tau . (delta_dot, rho_dot)``; ``coord``/``speed`` by name as on a
-    :class:`~bike_pin.simulation.SimulationResult`.  What the page describes when the simulation of
-    the optimum ended before T.
-    """
-    import types
-
-    tr = og.trajectory
-    t = np.linspace(0.0, tr.duration, int(round(tr.duration / dt)) + 1)
-    Y = np.array([tr.y(x) for x in t])
-    tau = np.array([tr.u(x) for x in t])
-    q, v = Y[:, :model.nq], Y[:, model.nq:]
-    rates = np.column_stack([v[:, model.v_names.index(n)] for n in model.tau_names])
-    p = np.sum(tau * rates, axis=1)
-    work = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
-    q_names, v_names = og.replay.q_names, og.replay.v_names
-    return types.SimpleNamespace(t=t, q=q, v=v, tau=tau, work=work, q_names=q_names, v_names=v_names,
-                                 coord=lambda n: q[:, q_names.index(n)], speed=lambda n: v[:, v_names.index(n)])
 
 
 def gait_features(og) -> dict:
@@ -354,6 +322,7 @@ def optimal_gait_markdown(rows) -> str:
             line += "."
         L += [line, "", f"![optimal gait, {name}]({fig.name})", ""]
     L += friction_section(rows)
+    L += demands_section(rows)
     L += ["## What the optimum does differently", "", _paragraph(rows), ""]
     return "\n".join(L)
 
