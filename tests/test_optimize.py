@@ -329,6 +329,21 @@ def test_over_limits_names_each_limit_a_result_leaves():
     assert dm.over_limits({**ok, "lift_off": True}) == []
 
 
+def test_the_answer_comes_from_the_fastest_case_within_the_limits_a_brief_effort_may_pass_the_power(small):
+    from bike_pin.reports import optimal_gait_demands as dm
+
+    d = dm.demands(small)
+    v = small.replay_summary["simulated_speed"]
+    assert v is not None
+    within = dm._answer([("a", small, d, [])])
+    assert within.startswith("Within every limit (*a*): from rest") and f"reaches {v:.2f} m/s" in within
+    brief = dm._answer([("a", small, d, [f"{dm.POWER_TEXT} 125 W > 100 W"])])
+    assert "*a* leaves only the power a person keeps up" in brief and "546 W peak" in brief
+    assert "Within the torque, rate and friction limits (*a*)" in brief
+    none = dm._answer([("a", small, d, ["friction 0.90 > 0.8"]), ("b", small, d, ["a wheel lifts off at 1.00 s"])])
+    assert none.startswith("*a*, *b*: these optima are not") and "no physical answer" in none
+
+
 def test_optimal_gait_doc_is_generated_and_its_figures_exist():
     import re
     from pathlib import Path
