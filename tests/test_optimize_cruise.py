@@ -20,6 +20,8 @@ from helpers import assert_one_line_error, cli
 import bike_pin.studies.optimal_gait as og
 from bike_pin.cli import main
 
+#: The rows of the normal forces in a point's six contact forces (rear, front).
+CONTACT_N = tuple(rows[0] for rows in og.CONTACT_ROWS.values())
 #: The small problem of the slow tests: the seed bicycle on road at 3 m/s, few nodes.
 SMALL = {"speed": 3.0, "nodes": 12, "max_iter": 3000}
 
@@ -210,17 +212,39 @@ def test_sinusoid_is_feasible_for_the_general_problem_and_costs_more(small):
     assert best["power_saved"] == pytest.approx(sin.power - oc.optimum.power)
 
 
-def test_friction_limit_binds_at_every_point(small):
-    """A friction coefficient below what the optimum needs: the limit is active and holds at every point."""
+@pytest.mark.parametrize("points", [1, 0])
+def test_friction_limit_binds_at_every_point(small, points):
+    """A friction coefficient below what the optimum needs: the limit is active and holds at every point.
+
+    With ``friction_points`` = 1 (the default) at the collocation points and the points between them
+    (the contact forces of the collocation polynomial and the linear torques, recomputed here);
+    with 0 at the collocation points.  The optimizer keeps ``friction_headroom`` of MU.
+    """
     model, fns, settings, oc = small
     need = max(oc.figures["friction_needed"].values())
     mu = 0.9 * need
-    g = og.solve_periodic(model, settings.replace(friction=mu), oc.optimum.trajectory, fns)
+    s = settings.replace(friction=mu, friction_points=points)
+    g = og.solve_periodic(model, s, oc.optimum.trajectory, fns)
     assert g.stats.success, g.stats
-    util = max(float(np.max(np.hypot(g.contact[:, lo], g.contact[:, la]) / g.contact[:, n]))
-               for n, lo, la in og.CONTACT_ROWS.values())
-    assert mu - 1e-3 <= util <= mu + 1e-6
-    assert g.nlp_power >= oc.optimum.nlp_power - 1e-6  # a tighter problem costs at least as much
+    mu_eff = s.friction_headroom * mu
+    assert s.friction_headroom == og.FRICTION_HEADROOM == 0.95
+
+    def util(c):
+        return max(float(np.max(np.hypot(c[:, lo], c[:, la]) / c[:, n])) for n, lo, la in og.CONTACT_ROWS.values())
+
+    at_points = util(g.contact)
+    tr, contact, nq = g.trajectory, og.contact_function(model, fns), model.nq
+    between = og.between_point_fractions(points) if points else np.array([])
+    assert len(between) == 3 * points
+    t = ((np.arange(tr.N)[:, None] + between[None, :]) * tr.h).ravel()
+    cb = np.array([np.asarray(contact(tr.y(x)[:nq], tr.y(x)[nq:], tr.u(x))).ravel() for x in t]).reshape(-1, 6)
+    worst = max(at_points, util(cb)) if points else at_points
+    assert mu_eff - 1e-3 <= worst <= mu_eff + 1e-6
+    # the normal forces between the points are bounded as at them
+    if points:
+        assert np.min(cb[:, [CONTACT_N[0], CONTACT_N[1]]]) >= s.min_normal_force - 1e-6
+    # (not asserted: that the tighter problem costs at least as much; it holds for global optima only,
+    # and with 0 points IPOPT ends in another local optimum, period 0.633 s against 0.698 s, 0.3 % cheaper)
 
 
 def test_power_figures_agree(small):

@@ -225,3 +225,39 @@ def test_the_optimal_gait_section_prints_its_solve_against_both_sinusoids_or_say
     text = "\n".join(section(cut, tables))
     assert "**did not converge**" in text and "Maximum_Iterations_Exceeded" in text
     assert "claims no saving" in text and "The optimum saves" not in text and "No proof" in text
+
+
+def _power_result(power, speed, holds=True, success=True):
+    from bike_pin.reports.steady_optimal import POWER_TARGETS, road_friction
+    from bike_pin.studies.optimal_gait import CruiseSettings
+
+    s = CruiseSettings(max_power=power, resistance="road", friction=road_friction(), nodes=40, max_iter=1000)
+    o = {"solver_status": "Solve_Succeeded" if success else "Maximum_Iterations_Exceeded", "solver_success": success,
+         "iterations": 123, "period": 0.592, "mean_speed": speed, "mean_positive_power": power,
+         "mean_input_power": power * 0.99, "peak_tau": {"delta": 14.4, "rho": 86.1},
+         "peak_rate": {"delta": 4.2, "rho": 1.1}, "friction_needed": {"rear": 0.298, "front": 0.760}}
+    pr = {"holds": holds, "status": "finished" if holds else "skid", "simulated_mean_speed": speed,
+          "simulated_mean_power": power, "max_friction_utilization": {"rear": 0.3, "front": 0.7602}}
+    return {"power": power, "why": dict(POWER_TARGETS).get(power, ""), "settings": s,
+            "summary": {"optimum": o, "proof": pr if success else None}, "wall": 60.0}
+
+
+def test_the_power_section_tabulates_each_power_and_answers_from_a_proved_optimum():
+    from bike_pin.cli import build_parser
+    from bike_pin.reports.steady_optimal import POWER_TARGETS, power_command, power_section
+
+    assert [p for p, _ in POWER_TARGETS] == [50.0, 100.0]
+    res = [_power_result(50.0, 4.956), _power_result(100.0, 6.2, holds=False)]
+    text = "\n".join(power_section(res))
+    cmd = power_command(res[0]["settings"])
+    assert f"| 50 | `{cmd}` | Solve_Succeeded, 123 it | 0.592 | 4.956 | 50 | 49.5 | 14.4 / 86.1 | 4.2 / 1.1 | " \
+           "0.298 / 0.76 | holds: `finished`, simulated 4.956 m/s at 50 W, friction needed 0.76 |" in text
+    assert "| 100 |" in text and "fails: `skid`" in text
+    # the answer comes from the fastest optimum whose proof holds: 50 W here, not the faster 100 W that skids
+    assert "**The answer**: at 50 W a person keeps the seed bicycle at 4.96 m/s (17.8 km/h)" in text
+    # the printed command is one the command line takes back, to the same problem
+    a = build_parser().parse_args(cmd.split()[1:])
+    assert (a.max_power, a.friction, a.nodes, a.max_iter, a.resistance) == (50.0, 0.8, 40, 1000, "road")
+    # nothing proved: no answer
+    text = "\n".join(power_section([_power_result(50.0, 4.9, holds=False), _power_result(100.0, 0, success=False)]))
+    assert "**No answer here**" in text and "**The answer**" not in text and "none (did not converge)" in text

@@ -485,10 +485,12 @@ def generate(out="docs", resolution: int = 5, workers: int | None = None, schedu
             rest["real"] = propulsion_on_road(real.resolved)
         lines = None
         if options.optimal:
-            from .steady_optimal import run_targets, section
+            from .steady_optimal import power_section, run_power_targets, run_targets, section
 
             nodes = SMALL_OPTIMAL_NODES if options.small else OPTIMAL_NODES
             lines = section(run_targets(optimal_targets(tables, options.small), nodes, quiet=quiet), tables, out)
+            if not options.small:  # the small study (a try-out, the tests) leaves the power problems out
+                lines += power_section(run_power_targets(nodes=nodes, quiet=quiet))
     write_page(out, defs, tables, real, options, time.perf_counter() - wall0, v_cs, rest, lines)
     if not quiet:
         print(f"wrote {out / 'steady_gaits.md'}", file=sys.stderr)

@@ -309,5 +309,84 @@ def section(results: list[dict], tables: dict, out=None) -> list[str]:
     return out
 
 
-__all__ = ["AT_BOUND", "IDLE", "NOTE", "command", "figure_name", "plot_period", "road_friction", "run_targets",
-           "section", "target_settings"]
+#: The mean positive powers of the page's fastest-steady-gait problems [W], with why: about 50 W of arms and
+#: trunk is kept up for an hour by an untrained adult, 100 W briefly (:data:`bike_pin.control.HUMAN_LIMITS`
+#: ``power``, sources there).
+POWER_TARGETS = ((50.0, "what an untrained adult keeps up for an hour"),
+                 (100.0, "the package's human limit: the peak aerobic power of the arms, kept up briefly"))
+
+
+def power_command(settings) -> str:
+    """The ``bike-pin optimize cruise --max-power`` command that solves ``settings`` (the seed, road)."""
+    return (f"bike-pin optimize cruise --resistance road --max-power {settings.max_power:.12g} "
+            + " ".join(f"--{k.replace('_', '-')} {getattr(settings, k):.12g}" for k in _FLAGS) + " --json")
+
+
+def run_power_targets(powers=POWER_TARGETS, nodes: int = OPTIMAL_NODES, max_iter: int = OPTIMAL_MAX_ITER,
+                      quiet: bool = False, **kw) -> list[dict]:
+    """The fastest steady gait at each mean positive power of ``powers`` (``(power, why)``), as :func:`run_targets`."""
+    import time
+
+    from ..studies.optimal_gait import CruiseSettings, optimize_cruise
+
+    out = []
+    for power, why in powers:
+        s = CruiseSettings(max_power=power, resistance="road", friction=road_friction(), nodes=nodes,
+                           max_iter=max_iter, **kw)
+        log = None if quiet else (lambda m, p=power: print(f"fastest steady gait at {p:g} W: {m}", file=sys.stderr))
+        t0 = time.perf_counter()
+        res = optimize_cruise("seed", s, log=log)
+        out.append({"power": power, "why": why, "settings": s, "summary": res.summary(),
+                    "wall": time.perf_counter() - t0})
+    return out
+
+
+def power_section(results: list[dict]) -> list[str]:
+    """The lines of "The fastest steady gait a person keeps up" from :func:`run_power_targets`."""
+    from ..control.limits import HUMAN_LIMITS
+
+    out = ["## The fastest steady gait a person keeps up", "",
+           "The title question as a steady state: the highest mean speed of a periodic gait whose mean positive "
+           "power is at most P (`bike-pin optimize cruise --max-power P`: the same NLP, model, limits and "
+           f"friction MU = {road_friction():g} as above, the speed the objective), at P = "
+           + " and ".join(f"{p:g} W ({why})" for p, why in POWER_TARGETS) + ". The torque limits are "
+           f"{HUMAN_LIMITS.steer_torque:g} and {HUMAN_LIMITS.lean_torque:g} N m, of which the optimizer uses 90 %; "
+           "the optimizer keeps 95 % of the friction, at the collocation points and between them; the proof "
+           "simulates with MU itself (a run that needs more ends `skid`).", "",
+           "| P [W] | command | IPOPT | period [s] | mean speed [m/s] | mean positive power [W] | mean input power "
+           "(the losses) [W] | peak tau_delta / tau_rho [N m] | peak steer / lean rate [rad/s] | friction needed "
+           "rear / front (optimizer) | proof |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    held = []
+    for r in results:
+        sm, s = r["summary"], r["settings"]
+        o, pr = sm["optimum"], sm["proof"] or {}
+        proof = (f"{'holds' if pr.get('holds') else 'fails'}: `{pr.get('status')}`, simulated "
+                 f"{_g(pr.get('simulated_mean_speed'))} m/s at {_g(pr.get('simulated_mean_power'))} W"
+                 + (f", friction needed {_g(max(pr['max_friction_utilization'].values()), '.3g')}"
+                    if pr.get("max_friction_utilization") else "")) if pr else "none (did not converge)"
+        ok = bool(o["solver_success"])
+        out.append(f"| {r['power']:g} | `{power_command(s)}` | {o['solver_status']}, {o['iterations']} it | "
+                   + (f"{o['period']:.4g} | {o['mean_speed']:.4g} | {o['mean_positive_power']:.4g} | "
+                      f"{o['mean_input_power']:.4g} | {o['peak_tau']['delta']:.3g} / {o['peak_tau']['rho']:.3g} | "
+                      f"{o['peak_rate']['delta']:.3g} / {o['peak_rate']['rho']:.3g} | "
+                      f"{o['friction_needed']['rear']:.3g} / {o['friction_needed']['front']:.3g}"
+                      if ok else "— | — | — | — | — | — | —") + f" | {proof} |")
+        if ok and pr.get("holds"):
+            held.append((r, o, pr))
+    out.append("")
+    if held:
+        r, o, pr = max(held, key=lambda x: x[1]["mean_speed"])
+        out += [f"**The answer**: at {r['power']:g} W a person keeps the seed bicycle at {o['mean_speed']:.3g} m/s "
+                f"({3.6 * o['mean_speed']:.3g} km/h) on the road by steering alone, a gait of period "
+                f"{o['period']:.3g} s, proved by simulation ({_g(pr['simulated_mean_speed'])} m/s). "
+                "What it asks of the tyres and the arms is in the table; each power figure is mechanical, at the "
+                "handlebars and the hips.", ""]
+    else:
+        out += ["**No answer here**: no optimum of this section converged with a proof that holds (the table "
+                "says which failed and how).", ""]
+    return out
+
+
+__all__ = ["AT_BOUND", "IDLE", "NOTE", "POWER_TARGETS", "command", "figure_name", "plot_period", "power_command",
+           "power_section", "road_friction", "run_power_targets", "run_targets", "section", "target_settings"]

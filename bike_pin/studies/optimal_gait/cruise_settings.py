@@ -13,7 +13,16 @@ from dataclasses import dataclass
 from ...params.limits import FALL_ANGLE, HUMAN_LIMITS
 from ...util.options import Options, option
 from ...util.ranges import MAX_ITER_RANGE
-from .settings import MAX_ANGLE, MAX_RATE, MIN_TORQUE_LIMIT, TRACKING_HEADROOM, OptimizeError
+from .settings import (
+    FRICTION_HEADROOM,
+    FRICTION_POINTS,
+    MAX_ANGLE,
+    MAX_FRICTION_POINTS,
+    MAX_RATE,
+    MIN_TORQUE_LIMIT,
+    TRACKING_HEADROOM,
+    OptimizeError,
+)
 
 #: Fewest periods of the proof by simulation (issue 19: "at least 10 periods").
 MIN_PROOF_PERIODS = 10
@@ -52,8 +61,22 @@ class CruiseSettings(Options):
         the negative work a gait chooses to do); the cost of a steady gait is the losses, so cruise
         is on the road set (:mod:`bike_pin.params.resistance`, sources there).
     friction : float or None
-        Tyre-road friction coefficient ``MU``: ``|tangential| <= MU normal`` at both contacts at every
-        collocation point (none: no friction limit; the normal forces are bounded in any case).
+        Tyre-road friction coefficient ``MU``: ``|tangential| <= friction_headroom MU normal`` at both
+        contacts at every collocation point and at ``friction_points`` points between (none: no
+        friction limit; the normal forces are bounded at the collocation points in any case).  The
+        proof simulates with ``MU`` itself: a run that needs more ends ``skid``.
+    friction_headroom : float
+        Fraction of ``MU`` the optimizer may use, the rest left to the tracking feedback, as for the
+        torques (:data:`~bike_pin.studies.optimal_gait.settings.FRICTION_HEADROOM`, 0.95, as the
+        propulsion optimum's).
+    friction_points : int
+        With ``friction``: the friction and least-normal-force constraints also at this many points
+        inside each gap between an interval's start and its Radau points and between those, on the
+        collocation polynomial, the torques linear
+        (:data:`~bike_pin.studies.optimal_gait.settings.FRICTION_POINTS`, 1: the midpoints; as the
+        propulsion optimum's ``friction_points``).  Without them the 50 W optimum of the seed on
+        ``road`` at ``MU`` = 0.8 asks more friction between its points than at them, and its proof
+        skids.
     min_normal_force : float
         Least normal force of either wheel at every collocation point [N]: the wheels stay on the
         ground with a margin (5 N, ~1 % of the seed's static loads of 2-4e2 N).
@@ -99,6 +122,11 @@ class CruiseSettings(Options):
                              kind="text")
     friction: float | None = option(None, "tyre-road friction coefficient MU: |tangential| <= MU normal at every "
                                     "collocation point (default: no limit)", "-", low=0.0, low_open=True, high=5.0)
+    friction_headroom: float = option(FRICTION_HEADROOM, "fraction of the friction coefficient the optimizer may "
+                                      "use", "-", low=0.0, low_open=True, high=1.0)
+    friction_points: int = option(FRICTION_POINTS, "with --friction: friction-constrained points inside each gap "
+                                  "between an interval's start and its Radau points, and between those (0: at "
+                                  "the collocation points only)", kind="int", low=0, high=MAX_FRICTION_POINTS)
     min_normal_force: float = option(5.0, "least normal force of each wheel at every collocation point", "N",
                                      low=0.0, low_open=True, high=1e4)
     nodes: int = option(40, "collocation intervals per period (Radau degree 3)", kind="int", low=4, high=400)

@@ -47,7 +47,16 @@ from ...model import BicycleModel
 from .cruise_settings import CruiseSettings
 from .nlp import SolverStats, run_ipopt
 from .settings import OptimizeError
-from .transcription import DEGREE, Trajectory, casadi_module, point_functions, radau_coefficients, state_indices
+from .transcription import (
+    DEGREE,
+    Trajectory,
+    casadi_module,
+    friction_fractions,
+    lagrange_basis,
+    point_functions,
+    radau_coefficients,
+    state_indices,
+)
 
 #: Weight of the torque regularization [W]: ``PERIODIC_REG_W * mean((tau_d / tau_d_max)^2 + (tau_r /
 #: tau_r_max)^2)`` joins the objective; at most 2e-4 W, far below any gait's power.
@@ -180,6 +189,36 @@ def guess_period(model: BicycleModel, settings: CruiseSettings, speed: float | N
     return Trajectory(T, Y[0], Y[1:], np.zeros((N + 1, model.n_tau)), d)
 
 
+def between_point_fractions(points: int, degree: int = DEGREE) -> np.ndarray:
+    """The fractions of an interval strictly between its start and Radau points where friction also holds."""
+    tau_c, _ = radau_coefficients(degree)
+    s = friction_fractions(points, degree)
+    return np.array([x for x in s if np.min(np.abs(tau_c[1:] - x)) > 1e-14])
+
+
+def _between_points_contact(ca, fp, points: int, Y0, Ycol, U, ny: int, N: int):
+    """The six contact forces at :func:`between_point_fractions` of every interval, shape (6, N m).
+
+    The state is the interval's collocation polynomial (Lagrange basis over its start and Radau
+    points, as :meth:`Trajectory.y`), the torque linear between its nodes (node N is node 0), as at
+    the collocation points; columns interval by interval.
+    """
+    d = DEGREE
+    tau_c, _ = radau_coefficients(d)
+    ends = Ycol[:, d - 1::d]
+    basis = [ca.horzcat(Y0, ends[:, :N - 1])] + [Ycol[:, j::d] for j in range(d)]
+    U_next = ca.horzcat(U[:, 1:], U[:, :1])
+    Ys, Us = [], []
+    for s in between_point_fractions(points, d):
+        L = lagrange_basis(tau_c, s)
+        Ys.append(sum(float(L[j]) * basis[j] for j in range(d + 1)))
+        Us.append((1.0 - s) * U + s * U_next)
+    m = len(Ys)
+    Yb = ca.reshape(ca.vertcat(*Ys), ny, N * m)
+    Ub = ca.reshape(ca.vertcat(*Us), U.shape[0], N * m)
+    return fp.map(N * m)(Yb, Ub)[ny:ny + 6, :]
+
+
 def resample_period(trajectory: Trajectory, nodes: int) -> Trajectory:
     """A period on ``nodes`` intervals from another's polynomials (a coarse solution as a fine warm start)."""
     return trajectory.resample(nodes)
@@ -270,12 +309,17 @@ def solve_periodic(model: BicycleModel, settings: CruiseSettings, warm: Trajecto
     iw = [nq + model.v_names.index(n) for n in model.tau_names]
     Pin = Ucol * Ycol[iw, :]
     add(Pp - Pin, 0.0, np.inf)
-    # normal forces and friction
-    for rows in CONTACT_ROWS.values():
-        n_, lo_, la_ = (contact[i, :] for i in rows)
-        add(n_, settings.min_normal_force, np.inf)
-        if settings.friction is not None:
-            add(settings.friction ** 2 * n_ ** 2 - lo_ ** 2 - la_ ** 2, 0.0, np.inf)
+    # normal forces and friction, at the collocation points and, with a friction limit, between them
+    contacts = [contact]
+    if settings.friction is not None and settings.friction_points > 0:
+        contacts.append(_between_points_contact(ca, fp, settings.friction_points, Y0, Ycol, U, ny, N))
+    mu = None if settings.friction is None else settings.friction_headroom * settings.friction
+    for c in contacts:
+        for rows in CONTACT_ROWS.values():
+            n_, lo_, la_ = (c[i, :] for i in rows)
+            add(n_, settings.min_normal_force, np.inf)
+            if mu is not None:
+                add(mu ** 2 * n_ ** 2 - lo_ ** 2 - la_ ** 2, 0.0, np.inf)
     if sinusoid:
         # at the nodes 0 .. N - 1 (node N is node 0 by periodicity): one condition per steer-torque
         # value; at every collocation point the steer would be over-determined (3 N conditions on
@@ -404,6 +448,6 @@ def steer_harmonics(gait: PeriodicGait, model: BicycleModel, n: int = 5) -> list
 
 
 __all__ = ["CONTACT_ROWS", "DENSE_SAMPLES", "GAUGE_COORDS", "PERIODIC_COORDS", "PERIODIC_RATE_REG_W", "PERIODIC_REG_W",
-           "TORQUE_RISE_TIME", "PeriodicGait",
+           "TORQUE_RISE_TIME", "PeriodicGait", "between_point_fractions",
            "cruise_functions", "guess_period", "positive_work", "radau_weights", "resample_period", "solve_periodic",
            "steer_harmonics", "trajectory_positive_power"]
