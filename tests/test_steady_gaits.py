@@ -204,7 +204,10 @@ def test_the_optimal_gait_section_prints_its_solve_against_both_sinusoids_or_say
 
     tables = _maps_for_targets()
     tg = optimal_targets(tables, small=True)
-    res = run_targets(tg, nodes=12, quiet=True)
+    # at the collocation points only: on 12 intervals (no coarse solve below them) the sinusoid-restricted
+    # problem with the friction also between the points reaches IPOPT's 1000 iterations (the page's 40
+    # intervals converge); the section's text is what this test checks
+    res = run_targets(tg, nodes=12, quiet=True, friction_points=0)
     text = "\n".join(section(res, tables, tmp_path))
     assert (tmp_path / figure_name(res[0])).stat().st_size > 10_000 and f"]({figure_name(res[0])})" in text
     sm = res[0]["summary"]
