@@ -141,3 +141,20 @@ def test_full_dissipation_page_is_current():
 
     assert normalized(markdown()) == normalized((ROOT / "docs" / "dissipation.md").read_text()), \
         "docs/dissipation.md is stale: run `python -m bike_pin.reports.dissipation --out docs`"
+
+
+def test_readme_optimal_gait_figures_are_the_generated_pages():
+    """The README's answer to 'how fast without pedaling' quotes the two generated pages, digit for digit."""
+    text = (ROOT / "README.md").read_text()
+    steady = (ROOT / "docs" / "steady_gaits.md").read_text()
+    optimal = (ROOT / "docs" / "optimal_gait.md").read_text()
+    m = re.search(r"at a mean positive power of (\d+) W .*? holds ([\d.]+) m/s, at (\d+) W ([\d.]+) m/s", text, re.S)
+    assert m, "README lacks the fastest steady gaits"
+    for p, v in ((m.group(1), m.group(2)), (m.group(3), m.group(4))):
+        row = re.search(rf"^\| {p} \| `bike-pin optimize cruise .*$", steady, re.M)
+        assert row and f"| {v} |" in row.group(0) and "holds: `finished`" in row.group(0), (p, v)
+    m = re.search(r"reaches ([\d.]+) m/s \(simulated ([\d.]+), peak friction ([\d.]+) of 0.8\), at (\d+) W", text)
+    assert m, "README lacks the optimal propulsion"
+    row = re.search(r"^\| road-dry-asphalt \| 50 / 150 \| road \| 0.8 \| optimal \| .*$", optimal, re.M).group(0)
+    assert f"| {m.group(1)} | {m.group(2)} |" in row
+    assert f"/ {m.group(3)} | 0.0 / 0.0 |" in optimal and f"{m.group(4)} W of mean positive power" in optimal
