@@ -54,7 +54,11 @@ def test_propulsion_seed_agrees_with_the_python_loop(seed):
     np.testing.assert_allclose(rc.energy, rp.energy, rtol=0, atol=1e-9 * np.max(np.abs(rp.energy)))
     np.testing.assert_allclose(rc.holonomic_residual, rp.holonomic_residual, atol=1e-14)
     np.testing.assert_allclose(rc.nonholonomic_residual, rp.nonholonomic_residual, atol=1e-12)
-    assert rc.projection_correction == pytest.approx(rp.projection_correction, rel=1e-6)
+    # the summed size of the projections onto the constraints, a round-off-level quantity: the compiled
+    # loop's Cholesky (generated C) and the Python loop's (LAPACK dposv) round differently, by how much
+    # depends on OpenBLAS's kernel: 8.5e-8 relative with the kernel it picks on an AMD EPYC, 1.4e-6 with
+    # OPENBLAS_CORETYPE=Haswell (which some machines here set; the CI's may)
+    assert rc.projection_correction == pytest.approx(rp.projection_correction, rel=1e-5)
     np.testing.assert_allclose([s[1:] for s in rc.segments], [s[1:] for s in rp.segments], atol=1e-12)
 
 
@@ -97,8 +101,9 @@ def test_free_fall_located_at_the_same_time():
     _same_run(rc, rp, m)
     assert rc.t_event == pytest.approx(rp.t_event, abs=1e-8)
     assert rc.message == rp.message
-    # unforced: the same right-hand side in both loops, so the same doubles
-    np.testing.assert_array_equal(rc.q, rp.q)
+    # unforced: the same right-hand side in both loops, to the round-off of their Cholesky solves (the same
+    # doubles with some OpenBLAS kernels; 3e-14 apart with OPENBLAS_CORETYPE=Haswell)
+    np.testing.assert_allclose(rc.q, rp.q, rtol=0, atol=1e-12)
 
 
 def test_steer_runaway_or_singular_located_at_the_same_time(seed):

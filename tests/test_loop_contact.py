@@ -74,7 +74,9 @@ def test_free_run_lift_off_located_at_the_same_time():
     rc, rp = both_loops(m, reference_configuration(m), v0, t_end=5.0)
     assert rp.status == "lift_off" and 0.1 < rp.t_event < 5.0, rp.message
     _agree(rc, rp, m)
-    np.testing.assert_array_equal(rc.q, rp.q)  # unforced: the same doubles
+    # unforced: the same right-hand side in both loops, to the round-off of their Cholesky solves (the same
+    # doubles with some OpenBLAS kernels; 2.5e-13 apart with OPENBLAS_CORETYPE=Haswell)
+    np.testing.assert_allclose(rc.q, rp.q, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("resistance", [None, "road"])
