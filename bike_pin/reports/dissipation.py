@@ -233,8 +233,10 @@ def section_friction() -> str:
             after = f"{peak[j]:.3f} | {res.t[j]:.2f}" if j is not None else "— | —"
             lines.append(f"| {scenario} | {label} | {s['status']} | {u['rear']:.3f} | {u['front']:.3f} | "
                          f"{res.t[k]:.2f} | {n['rear']:.1f} | {n['front']:.1f} | {after} |")
-    lines += ["", "The optimal gaits of `docs/optimal_gait.md` are left to its generator (the optimizer takes",
-              "the resistance and `--friction` as a path constraint in a later step).", ""]
+    lines += ["", "The friction the optimal gaits need (at their collocation points and along their simulations, "
+              "their worst moments, and the optimum held to the dry-asphalt friction on `road`) is on "
+              "[optimal_gait.md](optimal_gait.md), \"The friction each optimum needs\", from its own generator "
+              "(`make optimal-gait`): the optimizer takes the resistance and `--friction` as a path constraint.", ""]
     return "\n".join(lines)
 
 
