@@ -35,8 +35,9 @@ API = "site/api/linear.html"
 PHYSICS = "site/physics.html"
 #: The generated resistance page: its equations are the docstrings' math (``bike_pin.reports.dissipation``).
 DISSIPATION = "dissipation.html"
-#: Hosts Chromium itself calls in the background (clock, accounts, new-tab data), not the page.
-BROWSER_OWN_HOSTS = re.compile(r"(^|\.)(google\.com|gvt1\.com|gstatic\.com)$")
+#: Hosts Chromium itself calls in the background (clock, accounts, new-tab data, the component updater of
+#: Chromium 156: update.googleapis.com), not the page.
+BROWSER_OWN_HOSTS = re.compile(r"(^|\.)(google\.com|googleapis\.com|gvt1\.com|gstatic\.com)$")
 #: Every host name resolves to nothing: a page that needed the network would render incomplete.
 OFFLINE_FLAGS = ["--host-resolver-rules=MAP * ~NOTFOUND", "--proxy-server=http://127.0.0.1:9"]
 
