@@ -28,7 +28,7 @@ from ..studies.optimal_gait import (
     utilization,
 )
 from ..util.files import atomic_write
-from .optimal_gait_demands import OPTIMIZER_DT, demands_section, optimizer_samples, replay_ended_early
+from .optimal_gait_demands import OPTIMIZER_DT, demands_section, described_run, optimizer_samples, replay_ended_early
 from .optimal_gait_friction import (
     DRY_ASPHALT_FRICTION,
     friction_section,
@@ -168,8 +168,7 @@ def gait_features(og) -> dict:
     frequency to speak of.  ``source`` says which (``simulation`` or ``optimizer``).
     """
     T = og.settings.duration
-    early = replay_ended_early(og)
-    res = og.replay if early is None else optimizer_samples(og, og.replay.build_model())
+    res, early, _ = described_run(og)
     sel = res.t <= T + 1e-9
     t, d = res.t[sel], res.coord("delta")[sel]
     f, A = spectrum(t, d)
@@ -264,13 +263,13 @@ def optimal_gait_markdown(rows) -> str:
          "peak tau_rho [N m] | tracking error max [rad] | IPOPT |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, lim, og, fig in rows:
-        rs = og.replay_summary
+        rs, until = og.replay_summary, _until(og)
         limtxt = "none" if not np.isfinite(lim[0]) else f"{lim[0]:g} / {lim[1]:g}"
         head = f"| {name} | {limtxt} | {_resistance_name(og)} | {_mu(og.settings.friction)}"
         L.append(f"{head} | optimal | {og.optimal_speed:.4f} | {_speed(rs['simulated_speed'])} | "
-                 f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f}{_until(og)} | "
-                 f"{rs['peak_tau_delta']:.1f}{_until(og)} | {rs['peak_tau_rho']:.1f}{_until(og)} | "
-                 f"{rs['tracking_error_max']:.2e}{_until(og)} | {og.stats.status}, "
+                 f"{rs['final_speed']:.4f} ({rs['status']}) | {rs['work']:.1f}{until} | "
+                 f"{rs['peak_tau_delta']:.1f}{until} | {rs['peak_tau_rho']:.1f}{until} | "
+                 f"{rs['tracking_error_max']:.2e}{until} | {og.stats.status}, "
                  f"{og.stats.iterations} it, {og.stats.wall_s:.0f} s{_coarse_text(og)} |")
         s = og.sinusoid
         if s is None:

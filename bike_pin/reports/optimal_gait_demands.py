@@ -54,6 +54,17 @@ def optimizer_samples(og, model, dt: float = OPTIMIZER_DT):
                                  speed=lambda n: v[:, v_names.index(n)])
 
 
+def described_run(og, model=None):
+    """``(run, early, model)``: the run the page describes until T and the time its simulation ended early.
+
+    The simulated optimum where it reached T (``early`` None); else the optimizer's own trajectory
+    (:func:`optimizer_samples`) and the time [s] the simulation ended.
+    """
+    model = og.replay.build_model() if model is None else model
+    early = replay_ended_early(og)
+    return (og.replay if early is None else optimizer_samples(og, model)), early, model
+
+
 def _rates(v, v_names, tau_names) -> np.ndarray:
     """The rates of the actuated joints (the columns of ``tau``), shape (N, n_tau) [rad/s]."""
     return np.column_stack([v[:, list(v_names).index(n)] for n in tau_names])
@@ -71,9 +82,7 @@ def demands(og) -> dict:
     may come after T, under io-phi-rho).
     """
     T = og.settings.duration
-    early = replay_ended_early(og)
-    model = og.replay.build_model()
-    res = og.replay if early is None else optimizer_samples(og, model)
+    res, early, model = described_run(og)
     sel = res.t <= T + 1e-9
     t, tau = res.t[sel], res.tau[sel]
     rates = _rates(res.v[sel], res.v_names, model.tau_names)
@@ -189,5 +198,5 @@ def _answer(verdicts) -> str:
                   "[steady_gaits.md](steady_gaits.md)).")
 
 
-__all__ = ["ARM_SPRINT_PEAK_POWER", "OPTIMIZER_DT", "POWER_TEXT", "demands", "demands_section", "optimizer_samples",
-           "over_limits", "replay_ended_early"]
+__all__ = ["ARM_SPRINT_PEAK_POWER", "OPTIMIZER_DT", "POWER_TEXT", "demands", "demands_section", "described_run",
+           "optimizer_samples", "over_limits", "replay_ended_early"]
